@@ -1,0 +1,1 @@
+"""One module per `hearth` command: build_parser() and main(argv)."""
