@@ -1,0 +1,378 @@
+"""Executor logic: turn routine predictions into robot tasks, fetch before need, return after use.
+
+Pure domain code (no bus, no protobuf). service.py feeds it decoded scene graphs, activity labels,
+predictions and task statuses and publishes the `RobotTask`s it returns. Household time is in
+minutes throughout (`now`); durations in the config are in ticks of `dt_minutes`.
+
+Rules, in the order they are checked:
+- in use: an object the resident moved within `in_use_ticks`, or one that belongs to the set of the
+  activity going on now (learnt online from which objects move during which activity, or given),
+  is never moved by the robot;
+- fetch: an object is *wanted* at a destination once p(first move there within `lead_window`)
+  >= `threshold` for `confirm` predictions in a row, and stays wanted until p < threshold -
+  `hysteresis` (so a flickering prediction does not start and stop tasks); a wanted object not
+  already there is fetched from where it is;
+- return: an object the robot fetched is brought back to where it was before once it has been used
+  (the resident moved it on) and is out of use for `return_after_ticks`, or, unused, once it has
+  been neither due nor predicted for `needless_grace_ticks`; never while it is predicted to move;
+- one task at a time per robot; after any task on an object, none for `cooldown_ticks`;
+- a failed task is retried (a new task id per attempt) up to `max_attempts`, then given up with the
+  reason; a task with no final status after `task_timeout_ticks` counts as failed.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from collections import defaultdict
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+log = logging.getLogger(__name__)
+
+FETCH, RETURN = "fetch", "return"
+SENT, ACCEPTED, RUNNING, DONE, FAILED, CANCELLED = "sent", "accepted", "running", "done", "failed", "cancelled"
+NOT_BUSY = frozenset({"", "unknown", "idle"})  # activity labels that use no objects
+
+
+@dataclass
+class ExecutorConfig:
+    threshold: float = 0.5  # p needed to act: the precision/recall knob (higher = fewer, surer moves)
+    hysteresis: float = 0.15  # a wanted move stays wanted until p < threshold - hysteresis
+    lead_window: int = 2  # act on moves predicted within this many ticks (the robot needs the time)
+    confirm: int = 1  # consecutive predictions over the threshold before a fetch
+    cooldown_ticks: int = 3  # no new task on an object for this long after its last task ended
+    in_use_ticks: int = 3  # an object the resident moved this recently is in use
+    usage_min_count: int = 2  # moves during an activity before an object counts as in that activity's set
+    return_after_ticks: int = 2  # out of use this long after being used: return it
+    needless_grace_ticks: int = 3  # fetched but not used this long after due (and no longer wanted): return it
+    undo_needless: bool = True  # return objects whose predicted need did not come
+    return_resident_moved: bool = False  # also return objects the resident took out (not only robot fetches)
+    max_attempts: int = 3  # tries per task before giving up
+    task_timeout_ticks: int = 3  # no DONE/FAILED this long after dispatch: failed ("timeout")
+    robots: tuple[str, ...] = ("robot",)  # robot names; one task at a time each
+    dt_minutes: int = 10  # household tick
+
+    def __post_init__(self):
+        if not 0.0 < self.threshold <= 1.0:
+            raise ValueError(f"threshold must be in (0, 1], got {self.threshold}")
+        if not 0.0 <= self.hysteresis < self.threshold:
+            raise ValueError(f"hysteresis must be in [0, threshold), got {self.hysteresis}")
+        if not 1 <= self.lead_window <= 6:
+            raise ValueError(f"lead_window must be 1..6 ticks, got {self.lead_window}")
+        if self.max_attempts < 1 or self.confirm < 1 or not self.robots:
+            raise ValueError("max_attempts and confirm must be >= 1 and robots non-empty")
+
+
+# obj -> [(destination, p) for window 1..6]: p that obj first moves to destination within w ticks.
+Forecast = Mapping[str, list[tuple[str, float]]]
+
+
+@dataclass(frozen=True)
+class RobotTask:
+    task_id: int
+    robot: str
+    action: str  # FETCH or RETURN
+    obj: str
+    dest: str
+    deadline: int  # household minute by which it should be there
+    reason: str
+    attempt: int
+
+
+@dataclass
+class Task:
+    task: RobotTask
+    origin: str  # where the object was when the task was made
+    state: str = SENT
+    dispatched: int = 0
+    reason: str = ""
+
+
+@dataclass
+class Want:
+    dest: str
+    prob: float
+    due: int  # household minute the need is expected by
+    streak: int = 1
+    active: bool = False  # passed `confirm`, not yet dropped under the exit threshold
+
+
+@dataclass
+class Delivery:
+    origin: str  # where to return it
+    dest: str
+    at: int  # minute delivered (or taken out by the resident)
+    due: int
+    by_robot: bool
+    used_at: int | None = None
+
+
+@dataclass
+class Outcome:
+    """A finished piece of work, for reports: done, or given up with the reason."""
+    action: str
+    obj: str
+    dest: str
+    state: str  # DONE or "gave_up"
+    reason: str
+    attempts: int
+    at: int
+
+
+@dataclass
+class _Intent:
+    action: str
+    obj: str
+    origin: str
+    dest: str
+    due: int
+    reason: str
+    attempt: int = 1
+
+
+class ExecutorLogic:
+    def __init__(self, config: ExecutorConfig | None = None,
+                 usage: Mapping[str, Iterable[str]] | None = None, first_task_id: int = 1):
+        self.config = config or ExecutorConfig()
+        self.loc: dict[str, str] = {}
+        self.activity = ""
+        self.resident_moved: dict[str, int] = {}  # obj -> minute of the resident's last move
+        self.usage_counts: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+        for act, objs in (usage or {}).items():  # a given set counts as learnt
+            for o in objs:
+                self.usage_counts[act][o] = self.config.usage_min_count
+        self.wants: dict[str, Want] = {}
+        self.forecast: Forecast = {}
+        self.deliveries: dict[str, Delivery] = {}
+        self.tasks: dict[int, Task] = {}  # active (dispatched, not finished)
+        self.retries: list[_Intent] = []
+        self.cooldown_until: dict[str, int] = {}
+        self.last_wanted: dict[str, int] = {}  # obj -> last minute it was predicted over the exit level
+        self.outcomes: list[Outcome] = []
+        self.abandoned: set[tuple[str, str]] = set()  # fetches given up on, until their prediction lapses
+        self._ids = itertools.count(first_task_id)
+        self.now = 0
+
+    # -- what the resident is doing --------------------------------------------------------------
+    def _ticks(self, n: int) -> int:
+        return n * self.config.dt_minutes
+
+    def in_use(self, obj: str) -> bool:
+        moved = self.resident_moved.get(obj)
+        if moved is not None and self.now - moved < self._ticks(self.config.in_use_ticks):
+            return True
+        if self.activity in NOT_BUSY:
+            return False
+        return self.usage_counts.get(self.activity, {}).get(obj, 0) >= self.config.usage_min_count
+
+    def _task_on(self, obj: str) -> Task | None:
+        return next((t for t in self.tasks.values() if t.task.obj == obj), None)
+
+    # -- inputs ----------------------------------------------------------------------------------
+    def on_graph(self, now: int, parents: Mapping[str, str]) -> list[RobotTask]:
+        """A scene graph {object: parent}; a change no robot task explains is the resident's."""
+        self.now = max(self.now, now)
+        for obj, parent in parents.items():
+            old = self.loc.get(obj)
+            self.loc[obj] = parent
+            if old is None or old == parent:
+                continue
+            task = self._task_on(obj)
+            if task is not None or parent in self.config.robots:
+                continue  # the robot is carrying or placing it
+            self._resident_move(obj, old, parent)
+        return self._step()
+
+    def _resident_move(self, obj: str, old: str, new: str) -> None:
+        self.resident_moved[obj] = self.now
+        if self.activity not in NOT_BUSY:
+            self.usage_counts[self.activity][obj] += 1
+        d = self.deliveries.get(obj)
+        if d is not None:
+            if new == d.origin:  # put back by the resident: nothing left to return
+                del self.deliveries[obj]
+            elif d.used_at is None:
+                d.used_at = self.now
+        elif self.config.return_resident_moved:
+            self.deliveries[obj] = Delivery(old, new, self.now, self.now, by_robot=False, used_at=self.now)
+
+    def on_activity(self, now: int, label: str) -> list[RobotTask]:
+        self.now = max(self.now, now)
+        self.activity = label
+        return self._step()
+
+    def on_prediction(self, now: int, forecast: Forecast) -> list[RobotTask]:
+        """Update what is wanted where, with hysteresis, from the prediction made at `now`."""
+        cfg = self.config
+        self.now = max(self.now, now)
+        self.forecast = forecast
+        exit_p = cfg.threshold - cfg.hysteresis
+        for obj, per_window in forecast.items():
+            dest, p = per_window[cfg.lead_window - 1]
+            if p >= exit_p:
+                self.last_wanted[obj] = now
+            first = next((w for w in range(1, cfg.lead_window + 1)
+                          if per_window[w - 1][0] == dest and per_window[w - 1][1] >= cfg.threshold), cfg.lead_window)
+            due = now + self._ticks(first - 1)
+            want = self.wants.get(obj)
+            if want is not None and want.dest == dest and (p >= cfg.threshold or (want.active and p >= exit_p)):
+                want.streak += 1
+                want.prob, want.due = p, min(want.due, due) if want.active else due
+                want.active = want.active or want.streak >= cfg.confirm
+            elif p >= cfg.threshold:
+                self.wants[obj] = Want(dest, p, due, 1, active=cfg.confirm <= 1)
+            else:
+                self.wants.pop(obj, None)
+        for obj in set(self.wants) - set(forecast):
+            del self.wants[obj]
+        self.abandoned = {(o, d) for o, d in self.abandoned if o in self.wants and self.wants[o].dest == d}
+        return self._step()
+
+    def on_status(self, now: int, task_id: int, state: str, reason: str = "") -> list[RobotTask]:
+        self.now = max(self.now, now)
+        task = self.tasks.get(task_id)
+        if task is None:
+            log.debug("status %s for unknown or finished task %d", state, task_id)
+            return []
+        if state in (ACCEPTED, RUNNING):
+            task.state = state
+        elif state == DONE:
+            self._done(task)
+        elif state == FAILED:
+            self._failed(task, reason or "no reason given")
+        elif state == CANCELLED:
+            self._give_up(task, f"cancelled by the robot: {reason or 'no reason given'}", task.task.attempt)
+        else:
+            log.warning("task %d: unknown state %r", task_id, state)
+            return []
+        return self._step()
+
+    def tick(self, now: int) -> list[RobotTask]:
+        """Time passed with no other input (timeouts, returns fall due)."""
+        self.now = max(self.now, now)
+        return self._step()
+
+    # -- task outcomes -----------------------------------------------------------------------------
+    def _end(self, task: Task) -> None:
+        del self.tasks[task.task.task_id]
+        self.cooldown_until[task.task.obj] = self.now + self._ticks(self.config.cooldown_ticks)
+
+    def _done(self, task: Task) -> None:
+        t = task.task
+        self._end(task)
+        self.loc[t.obj] = t.dest
+        if t.action == FETCH:  # a second fetch of the same object still returns it to the first origin
+            origin = self.deliveries[t.obj].origin if t.obj in self.deliveries else task.origin
+            self.deliveries[t.obj] = Delivery(origin, t.dest, self.now, t.deadline, by_robot=True)
+        else:
+            self.deliveries.pop(t.obj, None)
+        self.outcomes.append(Outcome(t.action, t.obj, t.dest, DONE, t.reason, t.attempt, self.now))
+
+    def _failed(self, task: Task, reason: str) -> None:
+        t = task.task
+        if t.attempt >= self.config.max_attempts:
+            self._give_up(task, f"gave up after {t.attempt} attempts: {reason}", t.attempt)
+            return
+        self._end(task)
+        self.cooldown_until.pop(t.obj, None)  # a retry may go at once
+        log.info("%s %s -> %s failed (%s); retrying", t.action, t.obj, t.dest, reason)
+        self.retries.append(_Intent(t.action, t.obj, task.origin, t.dest, t.deadline, t.reason, t.attempt + 1))
+
+    def _give_up(self, task: Task | _Intent, reason: str, attempts: int) -> None:
+        t = task.task if isinstance(task, Task) else task
+        if isinstance(task, Task):
+            self._end(task)
+        if t.action == FETCH:
+            self.abandoned.add((t.obj, t.dest))
+        else:
+            self.deliveries.pop(t.obj, None)  # stop trying to bring it back
+        self.outcomes.append(Outcome(t.action, t.obj, t.dest, "gave_up", reason, attempts, self.now))
+        log.warning("%s %s -> %s: %s", t.action, t.obj, t.dest, reason)
+
+    # -- planning ----------------------------------------------------------------------------------
+    def _step(self) -> list[RobotTask]:
+        cfg = self.config
+        for task in list(self.tasks.values()):
+            if self.now - task.dispatched >= self._ticks(cfg.task_timeout_ticks):
+                self._failed(task, f"timeout: no result {cfg.task_timeout_ticks} ticks after dispatch")
+        busy = {t.task.robot for t in self.tasks.values()}
+        free = [r for r in cfg.robots if r not in busy]
+        out = []
+        for robot in free:
+            intent = self._next_intent({t.task.obj for t in self.tasks.values()})
+            if intent is None:
+                break
+            out.append(self._dispatch(robot, intent))
+        return out
+
+    def _next_intent(self, taken: set[str]) -> _Intent | None:
+        """The most urgent thing worth doing now (retries first, then fetches by due time, then returns)."""
+        chosen, keep = None, []
+        for intent in self.retries:  # revalidate: the world may have changed since the failure
+            why = None if chosen is not None else self._blocked(intent, taken, retry=True)
+            if chosen is None and why is None:
+                chosen = intent
+            elif chosen is not None or why in ("taken", "cooldown"):
+                keep.append(intent)
+            else:
+                self._give_up(intent, f"retry dropped: {why}", intent.attempt - 1)
+        self.retries = keep
+        if chosen is not None:
+            return chosen
+        candidates = self._fetches() + self._returns()
+        candidates.sort(key=lambda i: (i.action != FETCH, i.due))
+        return next((i for i in candidates if self._blocked(i, taken) is None), None)
+
+    def _fetches(self) -> list[_Intent]:
+        out = []
+        for obj, want in self.wants.items():
+            if not want.active or self.loc.get(obj) in (None, want.dest) or (obj, want.dest) in self.abandoned:
+                continue
+            reason = f"predicted first move to {want.dest} within {self.config.lead_window} ticks, p={want.prob:.2f}"
+            out.append(_Intent(FETCH, obj, self.loc[obj], want.dest, want.due, reason))
+        return out
+
+    def _moves_again(self, obj: str) -> bool:
+        exit_p = self.config.threshold - self.config.hysteresis
+        return any(p >= exit_p for _, p in self.forecast.get(obj, ()))
+
+    def _returns(self) -> list[_Intent]:
+        cfg, out = self.config, []
+        for obj, d in list(self.deliveries.items()):
+            here = self.loc.get(obj)
+            if here == d.origin:
+                del self.deliveries[obj]
+                continue
+            if self.in_use(obj) or self._moves_again(obj) or obj in self.wants:
+                continue
+            if d.used_at is not None:
+                last_use = max(d.used_at, self.resident_moved.get(obj, d.used_at))
+                if self.now - last_use >= self._ticks(cfg.return_after_ticks):
+                    out.append(_Intent(RETURN, obj, here, d.origin, self.now, "used; back to where it was before"))
+            elif d.by_robot and cfg.undo_needless and (
+                    self.now - max(d.due, self.last_wanted.get(obj, d.due)) >= self._ticks(cfg.needless_grace_ticks)):
+                out.append(_Intent(RETURN, obj, here, d.origin, self.now, "not needed after all; undoing the fetch"))
+        return out
+
+    def _blocked(self, intent: _Intent, taken: set[str], retry: bool = False) -> str | None:
+        obj = intent.obj
+        if obj in taken:
+            return "taken"
+        if self.now < self.cooldown_until.get(obj, -1):
+            return "cooldown"
+        if self.in_use(obj):
+            return "the resident is using it"
+        if self.loc.get(obj) == intent.dest:
+            return "already there"
+        if retry and intent.action == FETCH and (obj not in self.wants or self.wants[obj].dest != intent.dest):
+            return "no longer predicted"
+        return None
+
+    def _dispatch(self, robot: str, intent: _Intent) -> RobotTask:
+        task = RobotTask(next(self._ids), robot, intent.action, intent.obj, intent.dest, intent.due,
+                         intent.reason, intent.attempt)
+        self.tasks[task.task_id] = Task(task, intent.origin, SENT, self.now)
+        log.info("task %d (%s, attempt %d): %s %s -> %s: %s", task.task_id, robot, task.attempt,
+                 task.action, task.obj, task.dest, task.reason)
+        return task
