@@ -21,18 +21,22 @@ def reference_ticks(n_ticks: int = 109, windows: int = WINDOWS) -> np.ndarray:
 
 def ground_truth(household: Household, day: Day, refs: np.ndarray) -> np.ndarray:
     """(R, W, M) int: first new location of movable object m within r+1 … r+w, or NO_MOVE."""
+    refs = np.asarray(refs, dtype=np.int64)
     loc = day.location[:, household.movable]  # (T, M)
-    R, M = len(refs), loc.shape[1]
-    out = np.full((R, WINDOWS, M), NO_MOVE, dtype=np.int64)
-    for j, r in enumerate(refs):
-        current = loc[r]
-        first = np.full(M, NO_MOVE, dtype=np.int64)
-        for w in range(1, WINDOWS + 1):
-            row = loc[r + w]
-            new = (first == NO_MOVE) & (row != current)
-            first[new] = row[new]
-            out[j, w - 1] = first
-    return out
+    future = loc[refs[:, None] + np.arange(1, WINDOWS + 1)[None, :]]  # (R, W, M)
+    changed = future != loc[refs][:, None, :]
+    first = changed.argmax(axis=1)  # (R, M) offset of the first change (0 if none)
+    dest = np.take_along_axis(future, first[:, None, :], axis=1)[:, 0]  # (R, M)
+    has = changed.any(axis=1)
+    within = has[:, None, :] & (first[:, None, :] < np.arange(1, WINDOWS + 1)[None, :, None])
+    return np.where(within, dest[:, None, :], NO_MOVE)
+
+
+def outcomes(predicted: np.ndarray, dest: np.ndarray, truth: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(tp, fp, fn) bool arrays of the shape of `truth`, one entry per (reference, window, object)."""
+    moved = truth != NO_MOVE
+    tp = predicted & moved & (dest == truth)
+    return tp, predicted & ~tp, moved & ~tp
 
 
 def count(predicted: np.ndarray, dest: np.ndarray, truth: np.ndarray) -> np.ndarray:
@@ -41,11 +45,8 @@ def count(predicted: np.ndarray, dest: np.ndarray, truth: np.ndarray) -> np.ndar
     predicted (R, W, M) bool: in the predicted set; dest (R, W, M) its destination;
     truth (R, W, M) ground truth from `ground_truth`.
     """
-    moved = truth != NO_MOVE
-    tp = (predicted & moved & (dest == truth)).sum(axis=(0, 2))
-    fp = predicted.sum(axis=(0, 2)) - tp
-    fn = moved.sum(axis=(0, 2)) - tp
-    return np.stack([tp, fp, fn], axis=1)
+    tp, fp, fn = outcomes(predicted, dest, truth)
+    return np.stack([tp.sum(axis=(0, 2)), fp.sum(axis=(0, 2)), fn.sum(axis=(0, 2))], axis=1)
 
 
 def f1(counts: np.ndarray) -> np.ndarray:

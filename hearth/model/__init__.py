@@ -6,3 +6,5 @@ Importing this package registers every built-in predictor; build one with `build
 from .base import WINDOWS, Predictor, Relocations, build, names, register
 
 __all__ = ["WINDOWS", "Predictor", "Relocations", "build", "names", "register"]
+
+from . import baselines  # noqa: E402,F401  (registers persistence, lookup, markov, fremen)
