@@ -1,0 +1,381 @@
+"""Predictor service logic: observe days, train a model by name, predict at every household tick.
+
+Pure domain code (no bus, no protobuf): service.py decodes messages into the plain values used here
+and encodes `TickPrediction` back. Two phases:
+
+- observation: scene graphs and activity labels are collected per household tick into a `DayLog`;
+  a finished day becomes a `Day`. Once `observe_days` days are in, a model chosen by name
+  (`hearth.model.build(name)`) is fitted on them (`TrainJob`, picklable so the service can run it
+  in another process), or a shipped checkpoint is loaded instead and observation is skipped.
+- assistance: at every tick r a prediction from the *partial* day: only `location[0..r]` and
+  `activity[0..r-1]` are real; every later tick repeats `location[r]` and reads `unknown`, so the
+  model cannot see the future (EVALUATION.md "what may be seen").
+
+Questions to the resident: `QuestionPolicy` is the extension point for hearth.queries (issue 5). With
+no policy set (the default) the predictor never asks; nothing here pretends to.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from hearth.data import UNKNOWN, Day, Household
+from hearth.model import WINDOWS, Predictor, Relocations, build
+
+log = logging.getLogger(__name__)
+
+NOT_SEEN = -1  # a node's parent not observed at a tick
+
+
+@dataclass
+class PredictorConfig:
+    model: str = "lookup"  # registry name, see hearth.model.names(): baselines, "stot", "slatepro"
+    model_options: dict = field(default_factory=dict)  # keyword arguments of build(model, **options)
+    checkpoint: str = ""  # path of a shipped checkpoint; when set, no observation phase
+    observe_days: int = 3  # complete days to collect before the first fit
+    val_days: int = 1  # of those, the most recent ones held out as validation (early stopping)
+    retrain_every_days: int = 0  # refit after this many further days; 0 = fit once
+    keep_days: int = 60  # most recent observed days kept for (re)training
+    min_publish_prob: float = 0.05  # moves less likely than this are left out of the published prediction
+    top_activities: int = 5  # next-activity entries published (most likely first)
+
+
+# ---------------------------------------------------------------------------------------------
+# The household clock: ticks 0..T-1 from start_minute, dt_minutes apart (24:00 is the last tick).
+
+def tick_of_minute(household: Household, minute: int) -> int | None:
+    """Tick index of a minute of day (0..1440), or None if it is not on the tick grid of the day."""
+    if minute == 0:
+        minute = 1440  # midnight closes the day that began at start_minute
+    k, rem = divmod(minute - household.start_minute, household.dt_minutes)
+    return k if rem == 0 and 0 <= k < household.n_ticks else None
+
+
+def day_and_tick(household: Household, stamp_ns: int) -> tuple[int, int] | None:
+    """(day number, tick) of a household-time stamp (ns since day 0, 00:00); None between days.
+
+    Midnight (minute 0 of day d+1) is tick T-1 of day d.
+    """
+    total_min, rem = divmod(int(stamp_ns), 60_000_000_000)
+    if rem:
+        return None
+    day, minute = divmod(total_min, 1440)
+    if minute == 0:
+        day -= 1
+    k = tick_of_minute(household, minute)
+    return None if k is None else (day, k)
+
+
+def stamp_of(household: Household, day: int, tick: int) -> int:
+    """Household-time stamp (ns) of a tick of a day; the inverse of `day_and_tick`."""
+    minute = household.start_minute + tick * household.dt_minutes
+    return (day * 1440 + minute) * 60_000_000_000
+
+
+# ---------------------------------------------------------------------------------------------
+# One day being observed.
+
+class DayLog:
+    """Scene graphs and labels of one day as they arrive, by tick; fills gaps without looking ahead.
+
+    A node not seen at tick k keeps its parent of tick k-1 (at tick 0: `prior`, e.g. the end of
+    the previous day); a label not seen is `unknown` (as a masked label is).
+    """
+
+    def __init__(self, household: Household, day: int, prior: np.ndarray):
+        T, N = household.n_ticks, household.n_nodes
+        assert prior.shape == (N,), f"prior {prior.shape}, household has {N} nodes"
+        self.household, self.day = household, day
+        self.prior = prior.astype(np.int64)
+        self.observed = np.full((T, N), NOT_SEEN, dtype=np.int64)
+        self.activity = np.full(T, household.unknown_id, dtype=np.int64)
+        self.graph_seen = np.zeros(T, dtype=bool)
+        self.label_seen = np.zeros(T, dtype=bool)
+
+    def add_graph(self, tick: int, parents: Mapping[int, int]) -> None:
+        for child, parent in parents.items():
+            self.observed[tick, child] = parent
+        self.graph_seen[tick] = True
+
+    def add_label(self, tick: int, activity: int) -> None:
+        self.activity[tick] = activity
+        self.label_seen[tick] = True
+
+    def filled_location(self, upto: int) -> np.ndarray:
+        """(upto+1, N) locations of ticks 0..upto, gaps carried forward from earlier ticks only."""
+        rows = np.empty((upto + 1, self.household.n_nodes), dtype=np.int64)
+        prev = self.prior
+        for k in range(upto + 1):
+            obs = self.observed[k]
+            prev = np.where(obs == NOT_SEEN, prev, obs)
+            rows[k] = prev
+        return rows
+
+    def partial(self, ref: int) -> Day:
+        """The day as known at tick `ref`: location[0..ref], activity[0..ref-1]; the future is padding."""
+        T = self.household.n_ticks
+        known = self.filled_location(ref)
+        location = np.concatenate([known, np.repeat(known[-1:], T - ref - 1, axis=0)])
+        activity = np.full(T, self.household.unknown_id, dtype=np.int64)
+        activity[:ref] = self.activity[:ref]
+        return _frozen_day(self.household, f"{self.day:03d}", location, activity)
+
+    def complete(self) -> Day:
+        """The whole day (for training), gaps filled forward."""
+        T = self.household.n_ticks
+        return _frozen_day(self.household, f"{self.day:03d}", self.filled_location(T - 1), self.activity.copy())
+
+    @property
+    def last_location(self) -> np.ndarray:
+        return self.filled_location(self.household.n_ticks - 1)[-1]
+
+
+def _frozen_day(household: Household, name: str, location: np.ndarray, activity: np.ndarray) -> Day:
+    minutes = household.start_minute + household.dt_minutes * np.arange(household.n_ticks, dtype=np.int64)
+    for a in (minutes, location, activity):
+        a.setflags(write=False)
+    return Day(name, minutes, activity, location)
+
+
+# ---------------------------------------------------------------------------------------------
+# Training, as a picklable job (the service runs it in a separate process: FACTS.md, GIL).
+
+@dataclass
+class TrainJob:
+    model: str
+    options: dict
+    household: Household
+    train_days: list[Day]
+    val_days: list[Day]
+
+    def __call__(self) -> Predictor:
+        predictor = build(self.model, **self.options)
+        predictor.fit(self.household, self.train_days, self.val_days)
+        return predictor
+
+
+def load_checkpoint(path: str) -> Predictor:
+    """A shipped, already fitted predictor. Needs hearth.model.checkpoints (the models issue)."""
+    try:
+        from hearth.model import checkpoints
+    except ImportError as e:
+        raise RuntimeError(f"cannot load checkpoint {path!r}: hearth.model.checkpoints is missing ({e})") from e
+    return checkpoints.load(path)
+
+
+# ---------------------------------------------------------------------------------------------
+# The extension point for questions (hearth.queries, issue 5).
+
+@dataclass
+class Question:
+    kind: str  # "activity" or "object" (EVALUATION.md, queries)
+    about: str | None  # object name for object questions
+    gain: float  # expected information gain that made it worth asking
+    text: str  # plain sentence for the resident
+
+
+class QuestionPolicy(Protocol):
+    """Decides whether a question is worth asking at a reference and folds the answer back in.
+
+    Implemented by hearth.queries once it exists; the service then sends `choose`'s question to
+    the dialogue service (`hearth/<home>/dialogue/ask`) and publishes `condition`'s result instead
+    of the unconditioned prediction. Until then `PredictorLogic.questions` is None and no question
+    is ever asked.
+    """
+
+    def choose(self, model: Predictor, household: Household, day: Day, ref: int,
+               rel: Relocations) -> Question | None: ...
+
+    def condition(self, model: Predictor, household: Household, day: Day, ref: int,
+                  question: Question, answer: str) -> Relocations: ...
+
+
+# ---------------------------------------------------------------------------------------------
+# What is published each tick.
+
+@dataclass(frozen=True)
+class Move:
+    obj: str
+    dest: str
+    prob: float
+    chosen: bool  # in the model's predicted set (prob >= its tuned threshold for the window)
+
+
+@dataclass
+class TickPrediction:
+    day: int
+    tick: int
+    minute: int
+    model: str
+    windows: list[list[Move]]  # windows[w-1]: likely first moves within w ticks, most likely first
+    next_activity: list[tuple[str, float]]  # most likely first; empty if the model has none
+    question: Question | None = None
+
+    def chosen(self, window: int) -> list[Move]:
+        return [m for m in self.windows[window - 1] if m.chosen]
+
+
+class PredictorLogic:
+    """Observation, training hand-off and per-tick prediction for one household."""
+
+    def __init__(self, household: Household, config: PredictorConfig | None = None,
+                 prior: np.ndarray | None = None, questions: QuestionPolicy | None = None):
+        self.household = household
+        self.config = config or PredictorConfig()
+        self.questions = questions
+        if prior is None:  # nothing known yet: every node in the root until a scene graph says otherwise
+            root = household.node_index.get("home", 0)
+            prior = np.full(household.n_nodes, root, dtype=np.int64)
+        self._prior = np.asarray(prior, dtype=np.int64)
+        self.days: list[Day] = []  # finished days, oldest first
+        self.log: DayLog | None = None
+        self.model: Predictor | None = None
+        self.model_name = ""
+        self._days_at_fit = 0
+        self._last_finished = -1  # day number of the last finished day; its late messages are dropped
+        self._training = False
+        self.dropped: dict[str, int] = {"unknown_node": 0, "unknown_label": 0, "off_grid": 0, "late": 0}
+        if self.config.checkpoint:
+            self.install(load_checkpoint(self.config.checkpoint))
+
+    # -- observation ---------------------------------------------------------------------------
+    @property
+    def phase(self) -> str:
+        return "assisting" if self.model else ("training" if self._training else "observing")
+
+    def _log_for(self, day: int) -> DayLog | None:
+        """The log of `day`, finishing the current one if a later day begins; None for a past day."""
+        if day <= self._last_finished or (self.log is not None and day < self.log.day):
+            self.dropped["late"] += 1
+            return None
+        if self.log is not None and day > self.log.day:
+            self._finish_day()
+        if self.log is None:
+            self.log = DayLog(self.household, day, self._prior)
+        return self.log
+
+    def _finish_day(self) -> None:
+        done = self.log
+        self.days.append(done.complete())
+        self.days = self.days[-self.config.keep_days:]
+        self._prior = done.last_location
+        self._last_finished = done.day
+        self.log = None
+        log.info("day %03d observed (%d graphs, %d labels); %d days kept", done.day,
+                 done.graph_seen.sum(), done.label_seen.sum(), len(self.days))
+
+    def observe_graph(self, day: int, tick: int, parents: Mapping[str, str]) -> None:
+        """A scene graph {node name: parent name} at a tick; unknown names are counted and dropped."""
+        log_ = self._log_for(day)
+        if log_ is None:
+            return
+        index, ids = self.household.node_index, {}
+        for child, parent in parents.items():
+            if child in index and parent in index:
+                ids[index[child]] = index[parent]
+            else:
+                self.dropped["unknown_node"] += 1
+        log_.add_graph(tick, ids)
+        if tick == self.household.n_ticks - 1:
+            self._finish_day()
+
+    def observe_label(self, day: int, tick: int, label: str) -> None:
+        """The activity label of the interval starting at `tick`; out-of-vocabulary reads `unknown`."""
+        log_ = self._log_for(day)
+        if log_ is None:
+            return
+        if label not in self.household.activity_index:
+            self.dropped["unknown_label"] += 1
+            label = UNKNOWN
+        log_.add_label(tick, self.household.activity_index[label])
+
+    # -- training ------------------------------------------------------------------------------
+    def train_job(self) -> TrainJob | None:
+        """A fit to run now, if enough new days are in and none is running; mark it running."""
+        cfg, n = self.config, len(self.days)
+        if self._training or n < cfg.observe_days:
+            return None
+        if self.model is not None and (cfg.retrain_every_days <= 0 or n - self._days_at_fit < cfg.retrain_every_days):
+            return None
+        n_val = min(cfg.val_days, n - 1)
+        train, val = self.days[: n - n_val], self.days[n - n_val:]
+        self._training, self._days_at_fit = True, n
+        return TrainJob(cfg.model, dict(cfg.model_options), self.household, train, val)
+
+    def install(self, model: Predictor) -> None:
+        """Swap in a fitted model (from a TrainJob or a checkpoint); the next prediction uses it."""
+        self.model, self.model_name, self._training = model, getattr(model, "name", type(model).__name__), False
+        log.info("model %s installed", self.model_name)
+
+    def training_failed(self, error: BaseException) -> None:
+        self._training = False
+        log.error("training %s failed: %s", self.config.model, error)
+
+    def fit_now(self) -> bool:
+        """Train synchronously if a fit is due (tests, small baselines); True if a model was installed."""
+        job = self.train_job()
+        if job is None:
+            return False
+        try:
+            self.install(job())
+        except Exception as e:  # a failed fit leaves the previous model (or none) in place
+            self.training_failed(e)
+            raise
+        return True
+
+    # -- assistance ----------------------------------------------------------------------------
+    def can_predict(self, tick: int) -> bool:
+        """References 1..T-1-WINDOWS, as the models are trained and scored (r + 6 <= last tick)."""
+        return self.model is not None and 1 <= tick <= self.household.n_ticks - 1 - WINDOWS
+
+    def partial_day(self, day: int, tick: int) -> Day:
+        log_ = self.log if self.log is not None and self.log.day == day else None
+        if log_ is None:
+            raise ValueError(f"no observations of day {day} (current: {self.log.day if self.log else None})")
+        return log_.partial(tick)
+
+    def predict(self, day: int, tick: int) -> TickPrediction | None:
+        """The prediction at tick `tick` of `day` from what has been observed; None if not possible."""
+        if not self.can_predict(tick) or self.log is None or self.log.day != day:
+            return None
+        partial = self.log.partial(tick)
+        rel = self.model.predict_day(self.household, partial, np.array([tick]))
+        question = None
+        if self.questions is not None:
+            question = self.questions.choose(self.model, self.household, partial, tick, rel)
+        return self._to_prediction(day, tick, rel, question)
+
+    def _to_prediction(self, day: int, tick: int, rel: Relocations, question: Question | None) -> TickPrediction:
+        h, cfg = self.household, self.config
+        chosen = self.model.decide(rel)[0]
+        movable_names = h.names(h.movable)
+        windows = []
+        for w in range(WINDOWS):
+            prob, dest = rel.prob[0, w], rel.dest[0, w]
+            order = np.argsort(-prob, kind="stable")
+            windows.append([Move(movable_names[m], h.nodes[int(dest[m])].name, float(prob[m]), bool(chosen[w, m]))
+                            for m in order if prob[m] >= cfg.min_publish_prob or chosen[w, m]])
+        nxt: list[tuple[str, float]] = []
+        if rel.next_activity is not None:
+            dist = np.asarray(rel.next_activity[0], dtype=np.float64)
+            order = np.argsort(-dist, kind="stable")[: cfg.top_activities]
+            nxt = [(h.activities[a], float(dist[a])) for a in order]
+        minute = h.start_minute + tick * h.dt_minutes
+        return TickPrediction(day, tick, minute, self.model_name, windows, nxt, question)
+
+    def observe_day(self, day: int, source: Day) -> None:
+        """Feed a whole recorded day tick by tick (observation from data, e.g. HOMER+ training days)."""
+        for k in range(source.n_ticks):
+            self.observe_label(day, k, self.household.activities[source.activity[k]])
+            self.observe_graph(day, k, names_of(self.household, source.location[k]))
+
+
+def names_of(household: Household, row: Iterable[int]) -> dict[str, str]:
+    """{node name: parent name} of one scene-graph row of parent indices."""
+    nodes = household.nodes
+    return {nodes[i].name: nodes[int(p)].name for i, p in enumerate(row)}
