@@ -1,3 +1,3 @@
 """Honest baselines, registered by name: persistence, lookup, markov, fremen (numpy only)."""
 
-from . import lookup, markov, persistence  # noqa: F401  (registers them)
+from . import fremen, lookup, markov, persistence  # noqa: F401  (registers them)

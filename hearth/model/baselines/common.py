@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from hearth.data import Day, Household
-from hearth.eval.metrics import NO_MOVE, ground_truth, reference_ticks
 from hearth.model.base import WINDOWS, Relocations
+
+NO_MOVE = -1  # hearth.eval.metrics.NO_MOVE (imported lazily: hearth.eval imports hearth.model)
 
 
 class States:
@@ -54,6 +55,8 @@ def window_sum(x: np.ndarray, k: int, axis: int) -> np.ndarray:
 
 def training_samples(household: Household, days: list[Day]) -> dict[str, np.ndarray]:
     """Flattened (reference, object) samples of training days: m, l, tick, last label, first dest per window."""
+    from hearth.eval.metrics import ground_truth, reference_ticks
+
     movable = household.movable
     M = len(movable)
     parts = {"m": [], "l": [], "t": [], "a": [], "dest": []}
