@@ -64,6 +64,7 @@ def _is_truncated(path: Path) -> bool:
         f.seek(-len(MAGIC), 2)
         if f.read(len(MAGIC)) != MAGIC:
             return True
+        f.seek(0)
         try:
             SeekingReader(f).get_summary()
         except (McapError, struct.error, ValueError, OSError, EOFError):
@@ -110,6 +111,10 @@ class Recording:
         if isinstance(paths, (str, Path)):
             paths = [paths]
         self.files = expand_paths(list(paths))
+        for p in self.files:
+            with open(p, "rb") as f:
+                if f.read(len(MAGIC)) != MAGIC:
+                    raise McapError(f"{p}: not an MCAP file")
 
     def _raw(self, path: Path, topics_for, starting_at, ending_before):
         if _is_truncated(path):

@@ -47,7 +47,7 @@ class VerifyReport:
         ]
         out += [f"  problem: {p}" for p in self.problems]
         out += [f"  warning: {w}" for w in self.warnings]
-        if not self.complete:
+        if not self.complete and self.chunks:
             out.append(f"  -> `hearth audit recover {self.path} --out FILE` salvages the complete chunks")
         return out
 
