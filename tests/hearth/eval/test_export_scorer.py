@@ -1,0 +1,102 @@
+"""The scorer recounts an export to exactly the evaluator's counts; `hearth eval`/`score` end to end."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hearth.commands import eval as eval_cmd
+from hearth.commands import score as score_cmd
+from hearth.data import DataError, load_days, load_household
+from hearth.eval import export
+from hearth.eval.protocol import evaluate
+from hearth.model import build
+
+ROOT = Path(__file__).resolve().parents[3].parent / "shared" / "homer_plus"
+pytestmark = pytest.mark.skipif(not ROOT.exists(), reason="shared/homer_plus not present")
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    h = load_household(ROOT / "householdB")
+    days = load_days(ROOT / "householdB", h, [f"{i:03d}" for i in range(10)] + ["060", "062"])
+    model = build("lookup", k=2)
+    model.fit(h, days[:10], [])
+    model.thresholds = np.array([0.3, 0.35, 0.4, 0.4, 0.45, 0.5])
+    ev = evaluate(model, h, days[10:], availability=50, seed=7)
+    path = tmp_path_factory.mktemp("export") / "b.jsonl"
+    with open(path, "w") as f:
+        n = export.write(f, export.lines(h, ev.days))
+    return h, ev, path, n
+
+
+def test_scorer_agrees_with_evaluator(run):
+    h, ev, path, n = run
+    assert n == 2 * 102
+    (got_h, C), = export.score(path, ROOT).values()
+    assert got_h == h and np.array_equal(C, ev.C) and ev.counts[2, 0] > 0
+
+
+def test_export_lines_follow_the_format(run):
+    h, ev, path, _ = run
+    rec = json.loads(path.read_text().splitlines()[40])
+    assert set(rec) == {"household", "day", "ref", "relocations"} and rec["household"] == "B"
+    assert sorted(rec["relocations"]) == [str(w) for w in range(1, 7)]
+    for items in rec["relocations"].values():
+        for o, d, p in items:
+            assert o in h.node_index and d in h.node_index and 0 <= p <= 1
+
+
+def _rewrite(tmp_path, path, edit):
+    lines = path.read_text().splitlines()
+    edit(lines)
+    out = tmp_path / "bad.jsonl"
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
+def test_scorer_rejects_bad_exports(run, tmp_path):
+    _, _, path, _ = run
+    with pytest.raises(DataError, match="no line for this reference"):
+        export.score(_rewrite(tmp_path, path, lambda ls: ls.pop(5)), ROOT)
+    with pytest.raises(DataError, match="line 3: second line"):
+        export.score(_rewrite(tmp_path, path, lambda ls: ls.insert(2, ls[1])), ROOT)
+
+    def unknown_object(ls):
+        rec = json.loads(ls[0])
+        rec["relocations"]["3"] = [["unicorn", "table", 0.9]]
+        ls[0] = json.dumps(rec)
+
+    with pytest.raises(DataError, match="unknown movable object 'unicorn'"):
+        export.score(_rewrite(tmp_path, path, unknown_object), ROOT)
+    with pytest.raises(DataError, match="line 1"):
+        export.score(_rewrite(tmp_path, path, lambda ls: ls.__setitem__(0, "{oops")), ROOT)
+
+
+def test_eval_command_end_to_end(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT / "householdC"), "--model", "markov",
+                        "--households", "C", "--train-days", "000-009", "--test-days", "060-061",
+                        "--availability", "0", "100", "--folds", "2", "--out", str(out)])
+    assert rc == 0
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["availability"]) == {"0", "100"}
+    for name in ("f1_by_window.png", "f1_by_consistency.png", "f1_by_availability.png", "predictions_a100.jsonl"):
+        assert (out / name).stat().st_size > 0
+    c = results["availability"]["100"]["households"]["C"]
+    assert set(c["groups"]) == {"consistent", "moderate", "inconsistent", "never_moved"}
+    assert c["f1"][2] > 0.3 and "idle" in c["activities"] and len(c["activities"]) > 5
+    summary = score_cmd.recount(out / "predictions_a100.jsonl", ROOT, ROOT, "000-009")
+    assert summary["households"]["C"]["counts"] == c["counts"]
+    assert summary["households"]["C"]["groups"] == c["groups"]
+    assert "macro" in capsys.readouterr().out
+
+
+def test_eval_command_errors(tmp_path, capsys):
+    assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--households", "Z",
+                          "--out", str(tmp_path)]) == 2
+    assert "not in both data roots" in capsys.readouterr().out
+    assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--queries",
+                          "--out", str(tmp_path)]) == 2
+    assert "issue 5" in capsys.readouterr().out
