@@ -169,26 +169,30 @@ class World:
         self.awake_until = max(self.awake_until, now_s + SETTLE_S)
         return True
 
-    def apply_row(self, parents, now_s: float, only=None) -> list[int]:
-        """Move objects so that the scene matches `parents` (a location row); returns those moved.
+    def apply_row(self, parents, now_s: float) -> list[int]:
+        """Move every object whose parent differs from `parents` (a location row) there."""
+        targets = {int(i): int(parents[i]) for i in self.h.movable
+                   if int(i) not in self.held and (int(i) not in self.placement or self.placement[int(i)].parent != parents[i])}
+        return self.move(targets, now_s)
 
-        Objects whose parent changed move, and so does everything (transitively) on them; parents
-        are placed before what goes on them.
+    def move(self, targets: dict[int, int], now_s: float) -> list[int]:
+        """Put each object of `targets` on its new parent; what sits on a moved object goes along.
+
+        Parents are placed before what goes on them; returns every object moved, in order.
         """
-        mov = [int(i) for i in self.h.movable] if only is None else list(only)
-        todo = {i for i in mov if i not in self.held and (i not in self.placement or self.placement[i].parent != parents[i])}
+        todo = dict(targets)
         grew = True
-        while grew:  # carry along what sits on a moved object
+        while grew:  # carry along what rests on a moved object (it keeps its parent)
             grew = False
-            for i in mov:
-                if i not in todo and i not in self.held and int(parents[i]) in todo:
-                    todo.add(i)
+            for i, pl in self.placement.items():
+                if i not in todo and i not in self.held and pl.parent in todo:
+                    todo[i] = pl.parent
                     grew = True
-        order = sorted(todo, key=lambda i: (self._depth(i, parents), i))
+        order = sorted(todo, key=lambda i: (self._depth(i, todo), i))
         for i in order:
-            if not self.place(i, int(parents[i]), now_s):
-                log.warning("no room for %s on %s", self.h.nodes[i].name, self.h.nodes[int(parents[i])].name)
-                self._force_place(i, int(parents[i]), now_s)
+            if not self.place(i, todo[i], now_s):
+                log.warning("no room for %s on %s", self.h.nodes[i].name, self.h.nodes[todo[i]].name)
+                self._force_place(i, todo[i], now_s)
         return order
 
     def _force_place(self, obj: int, parent: int, now_s: float) -> None:
@@ -202,12 +206,22 @@ class World:
         self.placement[obj] = Placement(parent, s, x, y, size)
         self.awake_until = max(self.awake_until, now_s + SETTLE_S)
 
-    def _depth(self, i: int, parents) -> int:
+    def _depth(self, i: int, todo: dict[int, int]) -> int:
+        """How many objects down the chain under object i (after the move) reaches a fixed node."""
         d = 0
-        while self.h.nodes[int(parents[i])].movable and d < 10:
-            i = int(parents[i])
-            d += 1
+        while d < 10:
+            parent = todo.get(i, self.placement[i].parent if i in self.placement else None)
+            if parent is None or not self.h.nodes[parent].movable:
+                break
+            i, d = parent, d + 1
         return d
+
+    def root_of(self, obj: int) -> int:
+        """The fixed node (piece or room) at the bottom of the stack object `obj` is in."""
+        node, n = obj, 0
+        while self.h.nodes[node].movable and node in self.placement and n < 10:
+            node, n = self.placement[node].parent, n + 1
+        return node
 
     # ---------------------------------------------------------------- physics
     def step_physics(self, now_s: float, dt_s: float) -> None:
@@ -267,6 +281,10 @@ class World:
     @property
     def _fixed_parents(self) -> list[int]:
         return self._initial_fixed
+
+    def initial_parent(self, node: int) -> int:
+        """Where node was at the start of the day (a return task's default destination)."""
+        return self._initial_fixed[node]
 
     def body_names(self) -> dict[int, str]:
         """pybullet body id -> node name, for reading segmentation images."""
