@@ -12,10 +12,14 @@ Rules, in the order they are checked:
   >= `threshold` for `confirm` predictions in a row, and stays wanted until p < threshold -
   `hysteresis` (so a flickering prediction does not start and stop tasks); a wanted object not
   already there is fetched from where it is;
-- return: an object the robot fetched is brought back to where it was before once it has been used
+- return: an object the robot fetched is brought back to where it was before (its usual place, the
+  parent it is seen on most; a fetch *to* the usual place needs no return) once it has been used
   (the resident moved it on) and is out of use for `return_after_ticks`, or, unused, once it has
   been neither due nor predicted for `needless_grace_ticks`; never while it is predicted to move;
-- one task at a time per robot; after any task on an object, none for `cooldown_ticks`;
+- one task at a time per robot; after any task on an object, none for `cooldown_ticks`; a fetch
+  undone as needless is not repeated for `refetch_hold_ticks`, doubling each time (a model that
+  keeps predicting a move that never comes does not make the robot shuttle the object), and an
+  object the robot delivered is not fetched elsewhere before the resident has used it;
 - a failed task is retried (a new task id per attempt) up to `max_attempts`, then given up with the
   reason; a task with no final status after `task_timeout_ticks` counts as failed.
 """
@@ -24,7 +28,7 @@ from __future__ import annotations
 
 import itertools
 import logging
-from collections import defaultdict
+from collections import Counter, defaultdict
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
@@ -45,7 +49,8 @@ class ExecutorConfig:
     in_use_ticks: int = 3  # an object the resident moved this recently is in use
     usage_min_count: int = 2  # moves during an activity before an object counts as in that activity's set
     return_after_ticks: int = 2  # out of use this long after being used: return it
-    needless_grace_ticks: int = 3  # fetched but not used this long after due (and no longer wanted): return it
+    needless_grace_ticks: int = 6  # fetched, unused, and neither due nor predicted this long: return it
+    refetch_hold_ticks: int = 6  # an undone needless fetch is not repeated for this long (doubling each time)
     undo_needless: bool = True  # return objects whose predicted need did not come
     return_resident_moved: bool = False  # also return objects the resident took out (not only robot fetches)
     max_attempts: int = 3  # tries per task before giving up
@@ -84,6 +89,7 @@ class RobotTask:
 class Task:
     task: RobotTask
     origin: str  # where the object was when the task was made
+    needless: bool = False  # a return that undoes a fetch whose need did not come
     state: str = SENT
     dispatched: int = 0
     reason: str = ""
@@ -129,6 +135,7 @@ class _Intent:
     due: int
     reason: str
     attempt: int = 1
+    needless: bool = False
 
 
 class ExecutorLogic:
@@ -138,6 +145,7 @@ class ExecutorLogic:
         self.loc: dict[str, str] = {}
         self.activity = ""
         self.resident_moved: dict[str, int] = {}  # obj -> minute of the resident's last move
+        self.place_counts: dict[str, Counter[str]] = defaultdict(Counter)  # obj -> parent -> graphs seen there
         self.usage_counts: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
         for act, objs in (usage or {}).items():  # a given set counts as learnt
             for o in objs:
@@ -151,8 +159,10 @@ class ExecutorLogic:
         self.last_wanted: dict[str, int] = {}  # obj -> last minute it was predicted over the exit level
         self.outcomes: list[Outcome] = []
         self.abandoned: set[tuple[str, str]] = set()  # fetches given up on, until their prediction lapses
+        self.undone: dict[tuple[str, str], tuple[int, int]] = {}  # (obj, dest) -> (times undone, hold until)
         self._ids = itertools.count(first_task_id)
         self.now = 0
+        self.graph_at: int | None = None  # minute of the latest scene graph
 
     # -- what the resident is doing --------------------------------------------------------------
     def _ticks(self, n: int) -> int:
@@ -166,6 +176,16 @@ class ExecutorLogic:
             return False
         return self.usage_counts.get(self.activity, {}).get(obj, 0) >= self.config.usage_min_count
 
+    def usual_place(self, obj: str) -> str | None:
+        """Where the object has been seen most: where it lives when not in use."""
+        counts = self.place_counts.get(obj)
+        return counts.most_common(1)[0][0] if counts else None
+
+    def _return_target(self, obj: str, before: str) -> str:
+        """Back to where it was before, unless that was only a stopover away from its usual place."""
+        usual = self.usual_place(obj)
+        return before if usual is None else usual
+
     def _task_on(self, obj: str) -> Task | None:
         return next((t for t in self.tasks.values() if t.task.obj == obj), None)
 
@@ -173,9 +193,11 @@ class ExecutorLogic:
     def on_graph(self, now: int, parents: Mapping[str, str]) -> list[RobotTask]:
         """A scene graph {object: parent}; a change no robot task explains is the resident's."""
         self.now = max(self.now, now)
+        self.graph_at = now if self.graph_at is None else max(self.graph_at, now)
         for obj, parent in parents.items():
             old = self.loc.get(obj)
             self.loc[obj] = parent
+            self.place_counts[obj][parent] += 1
             if old is None or old == parent:
                 continue
             task = self._task_on(obj)
@@ -194,12 +216,17 @@ class ExecutorLogic:
                 del self.deliveries[obj]
             elif d.used_at is None:
                 d.used_at = self.now
-        elif self.config.return_resident_moved:
-            self.deliveries[obj] = Delivery(old, new, self.now, self.now, by_robot=False, used_at=self.now)
+        elif self.config.return_resident_moved and new != self._return_target(obj, old):
+            self.deliveries[obj] = Delivery(self._return_target(obj, old), new, self.now, self.now,
+                                            by_robot=False, used_at=self.now)
 
     def on_activity(self, now: int, label: str) -> list[RobotTask]:
+        """The activity going on now. A label for a tick whose scene graph is not in yet only updates
+        the state: planning waits for that graph (the resident may just have picked something up)."""
         self.now = max(self.now, now)
         self.activity = label
+        if self.graph_at is None or now // self.config.dt_minutes > self.graph_at // self.config.dt_minutes:
+            return []
         return self._step()
 
     def on_prediction(self, now: int, forecast: Forecast) -> list[RobotTask]:
@@ -263,10 +290,16 @@ class ExecutorLogic:
         self._end(task)
         self.loc[t.obj] = t.dest
         if t.action == FETCH:  # a second fetch of the same object still returns it to the first origin
-            origin = self.deliveries[t.obj].origin if t.obj in self.deliveries else task.origin
-            self.deliveries[t.obj] = Delivery(origin, t.dest, self.now, t.deadline, by_robot=True)
+            prev = self.deliveries.pop(t.obj, None)
+            origin = prev.origin if prev is not None else self._return_target(t.obj, task.origin)
+            if origin != t.dest:  # a fetch to its usual place puts it away: nothing to return later
+                self.deliveries[t.obj] = Delivery(origin, t.dest, self.now, t.deadline, by_robot=True)
         else:
-            self.deliveries.pop(t.obj, None)
+            d = self.deliveries.pop(t.obj, None)
+            if task.needless and d is not None:  # back off: the same fetch waits longer each time
+                n = self.undone.get((t.obj, d.dest), (0, 0))[0] + 1
+                hold = self._ticks(self.config.refetch_hold_ticks) * 2 ** (n - 1)
+                self.undone[(t.obj, d.dest)] = (n, self.now + hold)
         self.outcomes.append(Outcome(t.action, t.obj, t.dest, DONE, t.reason, t.attempt, self.now))
 
     def _failed(self, task: Task, reason: str) -> None:
@@ -277,7 +310,8 @@ class ExecutorLogic:
         self._end(task)
         self.cooldown_until.pop(t.obj, None)  # a retry may go at once
         log.info("%s %s -> %s failed (%s); retrying", t.action, t.obj, t.dest, reason)
-        self.retries.append(_Intent(t.action, t.obj, task.origin, t.dest, t.deadline, t.reason, t.attempt + 1))
+        self.retries.append(_Intent(t.action, t.obj, task.origin, t.dest, t.deadline, t.reason, t.attempt + 1,
+                                    task.needless))
 
     def _give_up(self, task: Task | _Intent, reason: str, attempts: int) -> None:
         t = task.task if isinstance(task, Task) else task
@@ -329,6 +363,11 @@ class ExecutorLogic:
         for obj, want in self.wants.items():
             if not want.active or self.loc.get(obj) in (None, want.dest) or (obj, want.dest) in self.abandoned:
                 continue
+            if self.now < self.undone.get((obj, want.dest), (0, -1))[1]:
+                continue
+            d = self.deliveries.get(obj)
+            if d is not None and d.by_robot and d.used_at is None:
+                continue  # the robot's last delivery still awaits its use: no chasing a changing prediction
             reason = f"predicted first move to {want.dest} within {self.config.lead_window} ticks, p={want.prob:.2f}"
             out.append(_Intent(FETCH, obj, self.loc[obj], want.dest, want.due, reason))
         return out
@@ -352,7 +391,8 @@ class ExecutorLogic:
                     out.append(_Intent(RETURN, obj, here, d.origin, self.now, "used; back to where it was before"))
             elif d.by_robot and cfg.undo_needless and (
                     self.now - max(d.due, self.last_wanted.get(obj, d.due)) >= self._ticks(cfg.needless_grace_ticks)):
-                out.append(_Intent(RETURN, obj, here, d.origin, self.now, "not needed after all; undoing the fetch"))
+                out.append(_Intent(RETURN, obj, here, d.origin, self.now, "not needed after all; undoing the fetch",
+                                   needless=True))
         return out
 
     def _blocked(self, intent: _Intent, taken: set[str], retry: bool = False) -> str | None:
@@ -372,7 +412,7 @@ class ExecutorLogic:
     def _dispatch(self, robot: str, intent: _Intent) -> RobotTask:
         task = RobotTask(next(self._ids), robot, intent.action, intent.obj, intent.dest, intent.due,
                          intent.reason, intent.attempt)
-        self.tasks[task.task_id] = Task(task, intent.origin, SENT, self.now)
+        self.tasks[task.task_id] = Task(task, intent.origin, intent.needless, SENT, self.now)
         log.info("task %d (%s, attempt %d): %s %s -> %s: %s", task.task_id, robot, task.attempt,
                  task.action, task.obj, task.dest, task.reason)
         return task

@@ -302,10 +302,15 @@ class PredictorLogic:
             return None
         if self.model is not None and (cfg.retrain_every_days <= 0 or n - self._days_at_fit < cfg.retrain_every_days):
             return None
-        n_val = min(cfg.val_days, n - 1)
-        train, val = self.days[: n - n_val], self.days[n - n_val:]
-        self._training, self._days_at_fit = True, n
-        return TrainJob(cfg.model, dict(cfg.model_options), self.household, train, val)
+        self._days_at_fit = n
+        return self.job_on(self.days)
+
+    def job_on(self, days: list[Day]) -> TrainJob:
+        """A fit on `days` (the most recent `val_days` of them validate); marks training as running."""
+        n_val = min(self.config.val_days, len(days) - 1)
+        self._training = True
+        return TrainJob(self.config.model, dict(self.config.model_options), self.household,
+                        days[: len(days) - n_val], days[len(days) - n_val:])
 
     def install(self, model: Predictor) -> None:
         """Swap in a fitted model (from a TrainJob or a checkpoint); the next prediction uses it."""

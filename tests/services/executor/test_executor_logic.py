@@ -136,8 +136,17 @@ def test_never_moves_an_object_the_resident_is_using():
     ex.on_graph(T0, HOME)
     ex.on_activity(T0, "tea_time")
     assert ex.on_prediction(T0, forecast("cup", "table", 0.9)) == []
-    [t] = ex.on_activity(T0 + 10, "idle")
+    assert ex.on_activity(T0 + 10, "idle") == []  # a new tick's label: wait for its scene graph
+    [t] = ex.on_graph(T0 + 10, HOME)
     assert t.obj == "cup"
+    # The label of a new tick comes before its graph, in which the resident has taken the bowl:
+    # nothing may be sent on the old picture of the home.
+    ex = make(in_use_ticks=1)
+    ex.on_activity(T0, "idle")
+    ex.cooldown_until["bowl"] = T0 + 10
+    assert ex.on_prediction(T0, forecast("bowl", "table", 0.9)) == []
+    assert ex.on_activity(T0 + 10, "breakfast") == []
+    assert ex.on_graph(T0 + 10, {**HOME, "bowl": "counter"}) == []
 
 
 def test_activity_sets_are_learnt_from_what_moves_during_an_activity():
