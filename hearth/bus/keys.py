@@ -121,6 +121,26 @@ def ask(home: str) -> str:
     return topic(home, "dialogue", "ask")
 
 
+def scene_graph(home: str, source: str = "mapping") -> str:
+    """The home's scene graph (hearth.v1.SceneGraph), from the mapping service (or a stand-in)."""
+    return topic(home, source, "scene_graph")
+
+
+def prediction(home: str) -> str:
+    """The predictor's per-tick hearth.v1.Prediction."""
+    return topic(home, "predictor", "prediction")
+
+
+def robot_task(home: str, robot: str = "robot") -> str:
+    """hearth.v1.RobotTask from the executor to one robot."""
+    return topic(home, "executor", f"task_{segment(robot, 'robot')}")
+
+
+def task_status(home: str, robot: str = "robot") -> str:
+    """hearth.v1.TaskStatus published by a robot about the tasks it was sent."""
+    return topic(home, robot, "task_status")
+
+
 def matches(pattern: str, key: str) -> bool:
     """Whether a concrete key matches a key expression with '*' (one segment) and '**' (any number)."""
     return _match(pattern.split("/"), key.split("/"))
