@@ -72,6 +72,7 @@ class Bus(Protocol):
 
     def publisher(self, key: str, msg_type: type[M], *, lossless: bool = True) -> "Publisher": ...
     def publish(self, key: str, msg: Message, *, lossless: bool = True) -> None: ...
+    def publish_raw(self, key: str, payload: bytes, schema: str, *, lossless: bool = True) -> None: ...
     def subscribe(self, key_expr: str, msg_type: type[M], callback: Callable[[str, M], None]) -> Handle: ...
     def subscribe_raw(self, key_expr: str, callback: Callable[[Sample], None]) -> Handle: ...
     def serve(self, key: str, request_type: type[M], handler: Callable[[M], Message]) -> Handle: ...
@@ -131,6 +132,7 @@ class BusBase(ABC):
         self.stats = BusStats()
         self._lock = threading.RLock()
         self._publishers: dict[str, Publisher] = {}
+        self._raw_publishers: dict[tuple[str, str], RawPublisher] = {}
         self._handles: list[Handle] = []
         self._closed = False
 
@@ -185,6 +187,17 @@ class BusBase(ABC):
 
     def publish(self, key: str, msg: Message, *, lossless: bool = True) -> None:
         self.publisher(key, type(msg), lossless=lossless).put(msg)
+
+    def publish_raw(self, key: str, payload: bytes, schema: str, *, lossless: bool = True) -> None:
+        """Send bytes as they are, labelled with `schema` (replaying a recording, bridges, tests).
+        Nothing is checked or filled in."""
+        with self._lock:
+            self._check_open()
+            raw = self._raw_publishers.get((key, schema))
+            if raw is None:
+                raw = self._raw_publishers[(key, schema)] = self._raw_publisher(key, schema, lossless)
+        raw.put(bytes(payload))
+        self.stats.add("published")
 
     def subscribe(self, key_expr: str, msg_type: type[M], callback: Callable[[str, M], None]) -> Handle:
         """callback(key, message) for every sample on key_expr that decodes as msg_type; bad payloads
@@ -262,8 +275,9 @@ class BusBase(ABC):
             if self._closed:
                 return
             self._closed = True
-            handles = list(reversed(self._handles)) + list(self._publishers.values())
-            self._handles.clear(), self._publishers.clear()
+            handles = (list(reversed(self._handles)) + list(self._publishers.values())
+                       + list(self._raw_publishers.values()))
+            self._handles.clear(), self._publishers.clear(), self._raw_publishers.clear()
         for h in handles:
             try:
                 h.close()

@@ -39,13 +39,14 @@ def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     setup_logging(args.log_level)
     from hearth.bus import BusError, Router
+    from hearth.runtime import resolve_path
 
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, _frame: stop.set())
     connect = [] if args.no_connect else args.connect
     try:
-        router = Router(args.config, listen=args.listen, connect=connect)
+        router = Router(resolve_path(args.config), listen=args.listen, connect=connect)
     except BusError as e:
         log.error("%s", e)
         return 1

@@ -1,0 +1,147 @@
+"""Through a real `hearth router` process on 127.0.0.1: pub/sub and request/reply between processes,
+liveliness of a service process that is SIGKILLed, clean stops, the CLI, the fork guard."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from hearth.bus import BusError, ZenohBus, keys
+from hearth.msgs import Clock, HealthStatus, Prediction, PredictionRequest, RawActivityLabel, ServiceHealth
+
+HOME = "it"
+PEER = Path(__file__).with_name("echo_peer.py")
+VOCAB = "unknown,breakfast,watching_tv"
+
+
+@pytest.fixture
+def echo_peer(zenoh_router):
+    proc = subprocess.Popen([sys.executable, str(PEER), zenoh_router.endpoint, HOME], stdout=subprocess.PIPE,
+                            text=True)
+    try:
+        assert proc.stdout.readline().strip() == "echo ready"
+        yield proc
+    finally:
+        proc.terminate()
+        assert proc.wait(timeout=15) == 0  # closes its session cleanly on SIGTERM (no exit hang)
+
+
+def test_pubsub_and_request_reply_between_processes(zenoh_router, echo_peer, wait_until):
+    with ZenohBus(HOME, "tester", router=zenoh_router.endpoint) as bus:
+        got = []
+        bus.subscribe(keys.topic(HOME, "echo", "clock"), Clock, lambda k, m: got.append(m.tick))
+        pub = bus.publisher(keys.clock(HOME), Clock)
+        assert pub.wait_for_subscribers(10)
+        time.sleep(0.2)
+        for t in range(500):
+            pub.put(Clock(tick=t))
+        assert wait_until(lambda: len(got) == 500), len(got)
+        assert got == [t + 1000 for t in range(500)]  # lossless and in order
+        reply = bus.request(keys.topic(HOME, "echo", "predict"), PredictionRequest(windows=[1, 2, 3]),
+                            Prediction, timeout=5)
+        assert reply.model_id == "echo:3" and reply.tick == 6
+
+
+def test_liveliness_follows_a_service_process(zenoh_router, hearth_process, wait_until):
+    with ZenohBus(HOME, "watcher", router=zenoh_router.endpoint) as bus:
+        changes, health = [], []
+        bus.watch_liveliness(keys.alive(HOME, "activity"), lambda k, a: changes.append(a))
+        bus.subscribe(keys.health(HOME, "activity"), ServiceHealth, lambda k, m: health.append(m))
+        args = ["run", "activity", "--router", zenoh_router.endpoint, "--home", HOME, "--vocabulary", VOCAB,
+                "--health-period-s", "0.2"]
+        svc = hearth_process(args)
+        assert wait_until(lambda: changes == [True], 20), svc.output
+        # garbage on its input keys: logged and counted, the process carries on
+        for _ in range(3):
+            bus.publish_raw(keys.raw_activity(HOME, "junk"), b"\xff\xfe", "hearth.v1.RawActivityLabel")
+            bus.publish_raw(keys.clock(HOME), b"\x0b", "hearth.v1.Clock")
+        assert wait_until(lambda: health and health[-1].bad_messages == 6), svc.output
+        assert health[-1].status in (HealthStatus.HEALTH_STATUS_DEGRADED, HealthStatus.HEALTH_STATUS_OK)
+        assert "dropped bad message" in svc.output and svc.proc.poll() is None
+        svc.kill()  # SIGKILL: no goodbye; the router sees the connection drop
+        t0 = time.monotonic()
+        assert wait_until(lambda: changes == [True, False], 10)
+        assert time.monotonic() - t0 < 5
+        assert keys.alive(HOME, "activity") not in bus.alive(keys.alive_any(HOME))
+
+        health.clear()
+        svc2 = hearth_process(args)
+        assert wait_until(lambda: changes == [True, False, True], 20), svc2.output
+        assert svc2.stop() == 0  # SIGTERM: clean exit
+        assert wait_until(lambda: changes[-1] is False)
+        assert wait_until(lambda: health and health[-1].status == HealthStatus.HEALTH_STATUS_STOPPING)
+
+
+def test_router_stops_cleanly_on_sigint_and_sigterm(router_factory):
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        r = router_factory()
+        assert f"listening on {r.endpoint}" in r.output
+        r.proc.send_signal(sig)
+        assert r.proc.wait(timeout=15) == 0
+        assert "stopping router" in r.output
+
+
+def test_router_bad_config_is_a_clear_error(hearth_process, tmp_path):
+    bad = tmp_path / "bad.json5"
+    bad.write_text("{ mode: ")
+    p = hearth_process(["router", "--config", str(bad)])
+    assert p.proc.wait(timeout=15) == 1
+    assert "bad.json5" in p.output
+
+
+def test_service_without_router_fails_with_a_message(hearth_process, tmp_path):
+    cfg = tmp_path / "client.json5"
+    cfg.write_text('{ mode: "client", connect: { timeout_ms: 500, exit_on_failure: true } }')
+    p = hearth_process(["run", "activity", "--router", "tcp/127.0.0.1:9", "--zenoh-config", str(cfg),
+                        "--vocabulary", VOCAB])
+    assert p.proc.wait(timeout=30) == 1
+    assert "cannot open zenoh session to tcp/127.0.0.1:9" in p.output
+
+
+def test_cli_lists_and_explains_commands():
+    hearth = Path(sys.executable).with_name("hearth")
+    out = subprocess.run([str(hearth), "--help"], capture_output=True, text=True, timeout=60).stdout
+    for name in ("router", "run", "demo"):
+        assert f"  {name} " in out
+    for args, text in ((["router", "--help"], "--listen"), (["run", "--help"], "activity"),
+                       (["run", "activity", "--help"], "--smoother"), (["run", "--list"], "activity"),
+                       (["demo", "--help"], "--services")):
+        r = subprocess.run([str(hearth), *args], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0 and text in r.stdout, (args, r.stderr)
+    r = subprocess.run([str(hearth), "run", "nope"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "no service 'nope'" in r.stderr
+
+
+def test_fork_after_open_is_refused_in_the_child(zenoh_router):
+    with ZenohBus(HOME, "forker", router=zenoh_router.endpoint) as bus:
+        pid = os.fork()
+        if pid == 0:  # child: must not touch the session (it would hang); the bus says so instead
+            code = 3
+            try:
+                bus.publish(keys.clock(HOME), Clock())
+            except BusError as e:
+                code = 0 if "fork" in str(e) else 4
+            os._exit(code)
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            time.sleep(0.05)
+        else:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            pytest.fail("forked child hung")
+        assert os.waitstatus_to_exitcode(status) == 0
+        bus.publish(keys.clock(HOME), Clock())  # the parent's session still works
+
+
+def test_demo_placeholder_runs_and_stops_cleanly():
+    hearth = Path(sys.executable).with_name("hearth")
+    r = subprocess.run([str(hearth), "demo", "--ticks", "4"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "hearth/demo/alive/activity" in r.stdout and "'activity': 0" in r.stdout
