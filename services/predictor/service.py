@@ -1,0 +1,215 @@
+"""Predictor service: scene graphs + activity labels in, a Prediction per household tick out.
+
+Thin wiring over services/predictor/logic.py (see README.md for the contract). Training runs in a
+separate (spawned) process so that the bus thread keeps its latency while a model fits.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+import time
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from hearth.bus import keys
+from hearth.data import DataError, load_days, load_household
+from hearth.model import names as model_names
+from hearth.msgs import (ActivityObservation, ActivityProb, DestinationProb, ObjectForecast, Prediction,
+                         PredictionRequest, Relocation, SceneGraph, WindowPrediction)
+from hearth.runtime import ConfigError, Service, ServiceConfig, option, resolve_path
+from services.predictor.logic import (PredictorConfig, PredictorLogic, TickPrediction, TrainJob, day_and_tick,
+                                      stamp_of)
+
+
+@dataclass
+class PredictorServiceConfig(ServiceConfig):
+    household: str = option("../shared/homer_plus/householdA",
+                            "folder with the household.json whose vocabulary the home uses")
+    model: str = option("lookup", "predictor by registry name: persistence, lookup, markov, fremen, stot, slatepro")
+    model_options: dict = option({}, "keyword arguments for the model (JSON mapping)")
+    checkpoint: str = option("", "a fitted model to load instead of observing and training")
+    train_folder: str = option("", "a HOMER+-format folder to fit on at start (skips the observation phase)")
+    train_days: int = option(0, "how many days of train_folder to fit on (0 = all); the last val_days validate")
+    observe_days: int = option(3, "observed days before the first fit")
+    val_days: int = option(1, "of the fitting days, the most recent ones kept for validation")
+    retrain_every_days: int = option(0, "refit after this many more observed days (0 = never)")
+    label_wait_s: float = option(0.25, "wall seconds to wait for the previous tick's label before predicting without it")
+    min_publish_prob: float = option(0.05, "moves less likely than this are left out of a Prediction")
+    scene_graph_source: str = option("mapping", "service whose hearth/<home>/<it>/scene_graph is the home's state")
+
+
+class PredictorService(Service):
+    name = "predictor"
+    Config = PredictorServiceConfig
+
+    def __init__(self, bus, config: PredictorServiceConfig):
+        super().__init__(bus, config)
+        cfg = config
+        path = resolve_path(cfg.household)
+        try:
+            self.household = load_household(path.parent if path.name == "household.json" else path)
+        except DataError as e:
+            raise ConfigError(f"predictor household: {e}") from None
+        if cfg.model not in model_names():
+            raise ConfigError(f"predictor: unknown model {cfg.model!r}; known: {', '.join(model_names())}")
+        try:
+            self.logic = PredictorLogic(self.household, PredictorConfig(
+                model=cfg.model, model_options=dict(cfg.model_options), checkpoint=cfg.checkpoint,
+                observe_days=cfg.observe_days, val_days=cfg.val_days, retrain_every_days=cfg.retrain_every_days,
+                min_publish_prob=cfg.min_publish_prob))
+        except (RuntimeError, OSError, ValueError) as e:
+            raise ConfigError(f"predictor checkpoint: {e}") from None
+
+    def start(self) -> None:
+        cfg = self.config
+        self._lock = threading.RLock()  # bus callbacks, the label timer and the training callback
+        self._pending: dict[tuple[int, int], tuple[float, threading.Timer]] = {}  # ticks waiting for a label
+        self._done: set[tuple[int, int]] = set()
+        self._latest: tuple[Prediction, TickPrediction] | None = None
+        self._pool: ProcessPoolExecutor | None = None
+        self._out = self.bus.publisher(keys.prediction(self.home), Prediction)
+        if cfg.train_folder:
+            self._start_training(self._offline_job())
+        self.bus.subscribe(keys.scene_graph(self.home, cfg.scene_graph_source), SceneGraph, self.on_graph)
+        self.bus.subscribe(keys.activity_label(self.home), ActivityObservation, self.on_label)
+        self.bus.serve(keys.predict(self.home), PredictionRequest, self.on_request)
+
+    def stop(self) -> None:
+        with self._lock:
+            for _, timer in self._pending.values():
+                timer.cancel()
+            self._pending.clear()
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+
+    def detail(self) -> str:
+        return f"{self.logic.phase}, model {self.logic.model_name or self.config.model}, {len(self.logic.days)} days"
+
+    # -- training --------------------------------------------------------------------------------
+    def _offline_job(self) -> TrainJob:
+        cfg = self.config
+        days = load_days(resolve_path(cfg.train_folder), self.household)
+        days = days[: cfg.train_days] if cfg.train_days > 0 else days
+        self.log.info("fitting %s on %d days of %s", cfg.model, len(days), cfg.train_folder)
+        return self.logic.job_on(days)
+
+    def _start_training(self, job: TrainJob) -> None:
+        if self._pool is None:  # spawn: a forked child of a zenoh process hangs (FACTS.md)
+            self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=os.nice, initargs=(10,))
+        self.counters["fits_started"] += 1
+        self._pool.submit(job).add_done_callback(self._trained)
+
+    def _trained(self, future: Future) -> None:
+        with self._lock:
+            if future.cancelled():
+                return
+            error = future.exception()
+            if error is not None:
+                self.counters["fits_failed"] += 1
+                self.logic.training_failed(error)
+            else:
+                self.counters["fits_done"] += 1
+                self.logic.install(future.result())
+
+    # -- inputs ----------------------------------------------------------------------------------
+    def _when(self, stamp_ns: int) -> tuple[int, int] | None:
+        at = day_and_tick(self.household, stamp_ns)
+        if at is None:
+            self.counters["off_grid"] += 1
+        return at
+
+    def on_graph(self, key: str, msg: SceneGraph) -> None:
+        arrived = time.perf_counter()
+        at = self._when(msg.header.stamp_ns)
+        if at is None:
+            return
+        with self._lock:
+            self.logic.observe_graph(*at, {r.object: r.parent for r in msg.relations})
+            self.counters["graphs"] += 1
+            job = self.logic.train_job()
+            if job is not None:
+                self._start_training(job)
+            day, tick = at
+            if not self.logic.can_predict(tick) or at in self._done:
+                return
+            log_ = self.logic.log
+            if tick == 0 or (log_ is not None and log_.label_seen[tick - 1]):
+                self._predict(at, arrived)
+            elif at not in self._pending:  # wait a moment for the label of tick-1
+                timer = threading.Timer(self.config.label_wait_s, self._label_timeout, args=(at,))
+                timer.daemon = True
+                self._pending[at] = (arrived, timer)
+                timer.start()
+
+    def on_label(self, key: str, msg: ActivityObservation) -> None:
+        arrived = time.perf_counter()
+        day = self._day_of(msg.header.stamp_ns)  # the label's own tick field names the interval
+        with self._lock:
+            self.logic.observe_label(day, int(msg.tick), msg.label)
+            self.counters["labels"] += 1
+            waiting = self._pending.pop((day, int(msg.tick) + 1), None)
+            if waiting is not None:
+                waiting[1].cancel()
+                self._predict((day, int(msg.tick) + 1), arrived)
+
+    def _day_of(self, stamp_ns: int) -> int:
+        """The household day a stamp belongs to: the night up to start_minute closes the day before."""
+        day, minute = divmod(int(stamp_ns) // 60_000_000_000, 1440)
+        return day - 1 if minute < self.household.start_minute else day
+
+    def _label_timeout(self, at: tuple[int, int]) -> None:
+        with self._lock:
+            waiting = self._pending.pop(at, None)
+            if waiting is not None:
+                self.counters["predicted_without_label"] += 1
+                self._predict(at, waiting[0])
+
+    # -- outputs ---------------------------------------------------------------------------------
+    def _predict(self, at: tuple[int, int], since: float) -> None:
+        day, tick = at
+        if self.logic.log is None or self.logic.log.day != day:
+            return
+        pred = self.logic.predict(day, tick)
+        if pred is None:
+            return
+        self._done = {d for d in self._done if d[0] == day} | {at}
+        msg = to_message(pred, stamp_of(self.household, day, tick), self.header)
+        msg.latency_ns = int((time.perf_counter() - since) * 1e9)
+        self._latest = (msg, pred)
+        self._out.put(msg)
+        self.counters["predictions"] += 1
+
+    def on_request(self, req: PredictionRequest) -> Prediction:
+        with self._lock:
+            if self._latest is None:
+                raise RuntimeError(f"no prediction yet: {self.logic.phase} "
+                                   f"({len(self.logic.days)}/{self.logic.config.observe_days} days observed)")
+            msg, _ = self._latest
+        if not req.windows:
+            return msg
+        out = Prediction()
+        out.CopyFrom(msg)
+        del out.windows[:]
+        out.windows.extend(w for w in msg.windows if w.window in set(req.windows))
+        return out
+
+
+def to_message(pred: TickPrediction, stamp_ns: int, header) -> Prediction:
+    """TickPrediction -> hearth.v1.Prediction (one destination per object and window)."""
+    windows = []
+    for w, moves in enumerate(pred.windows, start=1):
+        windows.append(WindowPrediction(
+            window=w,
+            objects=[ObjectForecast(object=m.obj, move_prob=m.prob,
+                                    destinations=[DestinationProb(parent=m.dest, prob=m.prob)]) for m in moves],
+            relocations=[Relocation(object=m.obj, destination=m.dest, prob=m.prob) for m in moves if m.chosen]))
+    return Prediction(header=header(stamp_ns), model_id=pred.model, tick=pred.tick, windows=windows,
+                      next_activity=[ActivityProb(label=a, prob=float(np.float32(p))) for a, p in pred.next_activity])
+
+
+SERVICE = PredictorService
