@@ -6,9 +6,8 @@ stamp out of a message's Header without knowing the message type in advance.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 from google.protobuf import descriptor_pool, message_factory
 from google.protobuf.descriptor import Descriptor, FieldDescriptor
@@ -43,8 +42,7 @@ def schema_data(full_name: str) -> bytes:
     return build_file_descriptor_set(message_class(full_name)).SerializeToString()
 
 
-@dataclass(frozen=True)
-class Stamp:
+class Stamp(NamedTuple):
     """What a message's Header says: household time (ns) and the publisher's sequence number."""
 
     stamp_ns: int
@@ -75,15 +73,46 @@ def stamp_reader(full_name: str) -> Callable[[bytes], Stamp | None]:
         return lambda data: None
     name = field.name
     has_seq = "seq" in field.message_type.fields_by_name
+    header_cls = message_factory.GetMessageClass(field.message_type)
+    # Serializers write fields in number order, so the Header (field 1 by convention) comes
+    # first: read just its bytes instead of decoding the whole message (a 1 KB scene graph
+    # costs ~5 us to decode, its header ~0.5 us).
+    tag = _varint((field.number << 3) | 2)
+
+    def from_header(header: Any) -> Stamp:
+        return Stamp(int(header.stamp_ns), int(header.seq) if has_seq else 0)
 
     def read(data: bytes) -> Stamp | None:
         try:
+            if data.startswith(tag):
+                start = len(tag)
+                length = data[start] if len(data) > start else 0x80
+                length, start = (length, start + 1) if length < 0x80 else _read_varint(data, start)
+                if start + length <= len(data):
+                    return from_header(header_cls.FromString(data[start:start + length]))
             msg: Any = cls.FromString(data)
         except Exception:  # noqa: BLE001 - protobuf raises DecodeError or RuntimeError (upb)
             return None
-        if not msg.HasField(name):
-            return None
-        header = getattr(msg, name)
-        return Stamp(int(header.stamp_ns), int(header.seq) if has_seq else 0)
+        return from_header(getattr(msg, name)) if msg.HasField(name) else None
 
     return read
+
+
+def _varint(value: int) -> bytes:
+    out = bytearray()
+    while True:
+        byte, value = value & 0x7F, value >> 7
+        out.append(byte | (0x80 if value else 0))
+        if not value:
+            return bytes(out)
+
+
+def _read_varint(data: bytes, pos: int) -> tuple[int, int]:
+    """(value, position after it); ValueError past the end or beyond 10 bytes."""
+    value = shift = 0
+    for i in range(pos, min(pos + 10, len(data))):
+        value |= (data[i] & 0x7F) << shift
+        if not data[i] & 0x80:
+            return value, i + 1
+        shift += 7
+    raise ValueError("truncated varint")
