@@ -156,12 +156,15 @@ def _info(args) -> int:
         con.print(f"session {sess.id}: home {sess.home}, started {format_ns(sess.started_ns)} UTC, "
                   f"models {sess.models or '-'}")
     table = Table(title=f"{s.messages:,} messages on {len(s.channels)} channels")
-    for col in ("key", "schema", "messages", "bytes", "first (household)", "last (household)"):
-        table.add_column(col, justify="right" if col in ("messages", "bytes") else "left")
+    for col in ("key", "schema", "messages", "missing", "bytes", "first (household)", "last (household)"):
+        table.add_column(col, justify="right" if col in ("messages", "missing", "bytes") else "left")
     for ch in sorted(s.channels.values(), key=lambda c: c.key):
-        table.add_row(ch.key, ch.schema or "(opaque)", f"{ch.count:,}", f"{ch.bytes:,}",
+        table.add_row(ch.key, ch.schema or "(opaque)", f"{ch.count:,}", f"{ch.missing:,}", f"{ch.bytes:,}",
                       format_ns(ch.first_household_ns), format_ns(ch.last_household_ns))
     con.print(table)
+    con.print(f"missing: {s.missing} messages absent from their key's Header.seq sequence "
+              "(lost before they reached the recorder)" if s.missing else
+              "missing: none (every key's Header.seq sequence is complete)")
     h0, h1 = s.household_span
     con.print(f"household time: {format_ns(h0)} .. {format_ns(h1)}")
     if s.first_log_ns is not None:
@@ -263,7 +266,7 @@ def _replay(args) -> int:
     total = sum(1 for _ in rec.messages(key=args.key, household_since_ns=since, household_until_ns=until,
                                         decode=False))
     with ZenohBus(home, "replay", router=args.router) as bus:
-        publish = _raw_publish(bus)
+        publish = bus.publish_raw  # the recorded bytes as they are (Header.seq kept)
         time.sleep(args.wait_subscribers)
         with Progress() as progress:
             task = progress.add_task(f"replaying at {args.speed:g}x" if args.speed else "replaying", total=total)
@@ -272,22 +275,6 @@ def _replay(args) -> int:
     print(f"published {rep.published} messages to {args.router}: {rep.recorded_span_s:.1f} s recorded "
           f"in {rep.wall_s:.1f} s (worst lag {rep.max_lag_s * 1000:.0f} ms)")
     return 0
-
-
-def _raw_publish(bus):
-    """publish(key, payload, schema) sending the recorded bytes unchanged (no re-encoding, the
-    recorded Header.seq kept), one declared lossless publisher per key."""
-    if hasattr(bus, "publish_raw"):
-        return bus.publish_raw
-    publishers = {}
-
-    def publish(key: str, payload: bytes, schema: str) -> None:
-        pub = publishers.get(key)
-        if pub is None:
-            pub = publishers[key] = bus._raw_publisher(key, schema, True)
-        pub.put(payload)
-
-    return publish
 
 
 ACTIONS = {"info": _info, "show": _show, "export": _export, "verify": _verify, "recover": _recover,

@@ -7,6 +7,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from hearth.recording.reader import Recording
+from hearth.recording.seq import SeqTracker
 from hearth.recording.session import SessionInfo
 
 
@@ -25,6 +26,7 @@ class ChannelSummary:
     bytes: int = 0
     first_household_ns: int | None = None
     last_household_ns: int | None = None
+    missing: int = 0  # messages absent from the Header.seq sequence (lost before recording)
 
     def add(self, publish_ns: int, size: int) -> None:
         self.count += 1
@@ -55,14 +57,22 @@ class RecordingSummary:
         return (min(firsts) if firsts else None, max(lasts) if lasts else None)
 
 
+    @property
+    def missing(self) -> int:
+        return sum(c.missing for c in self.channels.values())
+
+
 def summarize(recording: Recording, key: str | None = None) -> RecordingSummary:
-    """Counts every message (undecoded) of the recording, truncated files up to their damage."""
+    """Counts every message (undecoded) of the recording, truncated files up to their damage,
+    and the messages missing from each channel's Header.seq sequence."""
     out = RecordingSummary(recording.files, recording.truncated_files(), recording.sessions())
+    seqs = SeqTracker()
     for m in recording.messages(key=key, decode=False):
         ch = out.channels.get((m.key, m.schema_name))
         if ch is None:
             ch = out.channels[(m.key, m.schema_name)] = ChannelSummary(m.key, m.schema_name)
         ch.add(m.publish_time_ns, len(m.data))
+        ch.missing += seqs.see(m.key, m.sequence)
         if out.first_log_ns is None or m.log_time_ns < out.first_log_ns:
             out.first_log_ns = m.log_time_ns
         if out.last_log_ns is None or m.log_time_ns > out.last_log_ns:

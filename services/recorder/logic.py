@@ -20,6 +20,7 @@ from typing import Callable
 
 from hearth.recording import SessionInfo, SessionWriter, WriterConfig
 from hearth.recording.schemas import stamp_reader
+from hearth.recording.seq import SeqTracker
 
 log = logging.getLogger("hearth.recorder")
 
@@ -39,23 +40,6 @@ class RecorderStats:
     def counters(self) -> dict[str, int]:
         return {"received": self.received, "written": self.written, "write_errors": self.write_errors,
                 "seq_gaps": self.seq_gaps, "files": self.files, "queue_peak": self.queue_peak}
-
-
-class SeqTracker:
-    """Counts messages missing from each key's Header.seq sequence (1, 2, 3, ...).
-
-    A seq that goes back is a publisher restart (its counter starts again), not a loss."""
-
-    def __init__(self):
-        self._last: dict[str, int] = {}
-
-    def see(self, key: str, seq: int) -> int:
-        """How many messages were skipped before this one (0 when in order)."""
-        last = self._last.get(key)
-        self._last[key] = seq
-        if last is None or seq <= last or seq == 0:
-            return 0
-        return seq - last - 1
 
 
 class Recorder:

@@ -144,3 +144,16 @@ def test_audit_session_flag_reads_every_numbered_file(make_session, tmp_path, ca
     assert f"{len(written)} messages on 3 channels" in capsys.readouterr().out
     assert audit.main(["info", str(tmp_path / "rot")]) == 0  # a directory = its files
     assert f"{len(written)} messages" in capsys.readouterr().out
+
+
+def test_summary_counts_messages_missing_from_the_seq_sequence(tmp_path, capsys):
+    from hearth.recording import McapFileWriter
+    from hearth.recording.summary import summarize
+
+    with McapFileWriter(tmp_path / "gaps.mcap") as w:
+        for seq in (1, 2, 5, 6, 1, 2):  # 3 and 4 lost; then the publisher restarted
+            w.write_message("hearth/h1/activity/label", ActivityObservation(header=Header(stamp_ns=seq, seq=seq)))
+    s = summarize(Recording(tmp_path / "gaps.mcap"))
+    assert s.messages == 6 and s.missing == 2
+    assert audit.main(["info", str(tmp_path / "gaps.mcap")]) == 0
+    assert "missing: 2 messages" in capsys.readouterr().out

@@ -9,7 +9,8 @@ from hearth.bus import InMemoryBus, InMemoryNetwork, keys
 from hearth.msgs import ActivityObservation, Clock, Header
 from hearth.recording import Recording, SessionInfo, WriterConfig, verify
 from hearth.runtime import ServiceRunner
-from services.recorder.logic import Recorder, SeqTracker
+from hearth.recording.seq import SeqTracker
+from services.recorder.logic import Recorder
 from services.recorder.service import RecorderConfig, RecorderService
 
 
