@@ -13,7 +13,7 @@ import threading
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Callable, Protocol, TypeVar
+from typing import Callable, NamedTuple, Protocol, TypeVar
 
 from google.protobuf.message import Message
 
@@ -38,8 +38,7 @@ class RemoteError(BusError):
     """The queryable answered with an error."""
 
 
-@dataclass(frozen=True)
-class Sample:
+class Sample(NamedTuple):  # a NamedTuple: built for every message received, so it must be cheap
     key: str
     payload: bytes
     schema: str | None  # full protobuf message name from the encoding, if any
@@ -93,6 +92,7 @@ class Publisher:
         self.key, self.msg_type, self._bus, self._raw = key, msg_type, bus, raw
         self._seq = 0
         self._lock = threading.Lock()
+        self._has_header = "header" in msg_type.DESCRIPTOR.fields_by_name
 
     def put(self, msg: Message) -> None:
         """Fill the Header's seq (and source / home_id if empty), encode and send."""
@@ -100,7 +100,7 @@ class Publisher:
             raise BusError(f"{self.key} carries {schema_of(self.msg_type)}, got {schema_of(msg)}")
         with self._lock:
             self._seq += 1
-            if "header" in msg.DESCRIPTOR.fields_by_name:
+            if self._has_header:
                 h = msg.header
                 h.seq = self._seq
                 h.source = h.source or self._bus.source
@@ -202,12 +202,15 @@ class BusBase(ABC):
     def subscribe(self, key_expr: str, msg_type: type[M], callback: Callable[[str, M], None]) -> Handle:
         """callback(key, message) for every sample on key_expr that decodes as msg_type; bad payloads
         are counted in stats.bad_messages and dropped. Callbacks run on the bus thread: keep them short."""
-        def on_sample(s: Sample) -> None:
-            msg = decode(s.payload, msg_type, key=s.key, schema=s.schema, stats=self.stats)
-            if msg is not None:
-                guarded(self.stats, s.key, callback, s.key, msg)
+        stats = self.stats
 
-        return self.subscribe_raw(key_expr, on_sample)
+        def on_sample(s: Sample) -> None:
+            msg = decode(s.payload, msg_type, key=s.key, schema=s.schema, stats=stats)
+            if msg is not None:
+                guarded(stats, s.key, callback, s.key, msg)
+
+        self._check_open()
+        return self._keep(self._raw_subscribe(key_expr, on_sample))
 
     def subscribe_raw(self, key_expr: str, callback: Callable[[Sample], None]) -> Handle:
         """callback(Sample) with the undecoded payload (recorder, bridges)."""

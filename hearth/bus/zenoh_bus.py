@@ -9,7 +9,9 @@ Callbacks: zenoh-python runs each subscriber's Python callback on that subscribe
 samples of two subscriptions come out in any order (measured: ~90 % of raw-label/clock pairs
 swapped). A ZenohBus instead hands every sample, query and liveliness change, from the network
 thread, to one dispatcher thread per bus: a service's callbacks run one at a time, in arrival
-order, and may call request() without blocking the network.
+order, and may call request() without blocking the network. The inbox is unbounded: a service
+slower than its input grows memory instead of pushing back on the publisher, so heavy work belongs
+in a thread or process of its own (FACTS.md: a CPU-bound thread also costs the bus its latency).
 """
 
 from __future__ import annotations

@@ -8,16 +8,14 @@ processes, shown alive through liveliness and their health counters, then stoppe
 from __future__ import annotations
 
 import argparse
-import signal
-import socket
 import subprocess
-import sys
 import time
 
 from rich.console import Console
 from rich.table import Table
 
 from hearth.runtime import registry
+from hearth.runtime.processes import free_port, spawn_hearth, stop, wait_for_line
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -26,30 +24,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--services", default="activity", help="comma-separated services to start (default: %(default)s)")
     p.add_argument("--ticks", type=int, default=6, help="household ticks to drive through the system (default: %(default)s)")
     p.add_argument("--home", default="demo", help="home id (default: %(default)s)")
+    p.add_argument("--quiet", action="store_true", help="hide the services' log lines")
     p.add_argument("--port", type=int, default=0, help="router port on 127.0.0.1 (default: a free one)")
     return p
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _spawn(args: list[str]) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "hearth.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-
-
-def _wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if text in line:
-            return
-        if not line and proc.poll() is not None:
-            break
-    raise RuntimeError(f"process {proc.args} did not print {text!r} within {timeout:g} s")
 
 
 def main(argv: list[str]) -> int:
@@ -66,11 +43,12 @@ def main(argv: list[str]) -> int:
     endpoint = f"tcp/127.0.0.1:{args.port or free_port()}"
     procs: dict[str, subprocess.Popen] = {}
     try:
-        procs["router"] = _spawn(["router", "--listen", endpoint, "--no-connect"])
-        _wait_for_line(procs["router"], "router ready", 15)
+        procs["router"] = spawn_hearth(["router", "--listen", endpoint, "--no-connect"])
+        wait_for_line(procs["router"], "router ready", 15)
         console.print(f"router up on {endpoint}")
         for s in services:
-            procs[s] = _spawn(["run", s, "--router", endpoint, "--home", args.home, "--health-period-s", "0.5"])
+            procs[s] = spawn_hearth(["run", s, "--router", endpoint, "--home", args.home, "--health-period-s", "0.5"],
+                                    stdout=subprocess.DEVNULL if args.quiet else None)
         health: dict[str, ServiceHealth] = {}
         with ZenohBus(args.home, "demo", router=endpoint) as bus:
             bus.subscribe(keys.health_any(args.home), ServiceHealth, lambda k, m: health.__setitem__(m.service, m))
@@ -105,15 +83,6 @@ def main(argv: list[str]) -> int:
         console.print(table)
         ok = all(keys.alive(args.home, s) in alive for s in services)
     finally:
-        for name, p in reversed(list(procs.items())):
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        codes = {}
-        for name, p in procs.items():
-            try:
-                codes[name] = p.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                codes[name] = "killed"
+        codes = {name: stop(p) for name, p in reversed(list(procs.items()))}
     console.print(f"stopped: {codes}")
     return 0 if ok and all(c == 0 for c in codes.values()) else 1

@@ -56,6 +56,8 @@ def test_liveliness_follows_a_service_process(zenoh_router, hearth_process, wait
         svc = hearth_process(args)
         assert wait_until(lambda: changes == [True], 20), svc.output
         # garbage on its input keys: logged and counted, the process carries on
+        assert bus.publisher(keys.raw_activity(HOME, "junk"), RawActivityLabel).wait_for_subscribers(10)
+        assert bus.publisher(keys.clock(HOME), Clock).wait_for_subscribers(10)
         for _ in range(3):
             bus.publish_raw(keys.raw_activity(HOME, "junk"), b"\xff\xfe", "hearth.v1.RawActivityLabel")
             bus.publish_raw(keys.clock(HOME), b"\x0b", "hearth.v1.Clock")

@@ -59,6 +59,9 @@ def test_corrupt_payloads_through_the_router(zenoh_router, caplog):
         for name in TYPES:
             key = keys.topic("g", "fuzz", name.rsplit(".", 1)[1])
             dst.subscribe(key, MESSAGE_TYPES[name], lambda k, m, n=name: got[n].append(m))
+        for name in TYPES:  # until src knows of dst's subscriptions, zenoh sends nothing
+            assert src.publisher(keys.topic("g", "fuzz", name.rsplit(".", 1)[1]),
+                                 MESSAGE_TYPES[name]).wait_for_subscribers(10)
         with caplog.at_level(logging.WARNING, logger="hearth.bus"):
             for name in TYPES:
                 key = keys.topic("g", "fuzz", name.rsplit(".", 1)[1])
