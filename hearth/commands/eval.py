@@ -102,6 +102,10 @@ def main(argv: list[str]) -> int:
             raise DataError(str(args.test), "households", f"{unknown} not in both data roots "
                             f"(train has {sorted(train_folders)}, test has {sorted(test_folders)})")
         train_names, test_names = parse_day_range(args.train_days), parse_day_range(args.test_days)
+        overlap = sorted(set(train_names) & set(test_names))
+        same = {h for h in wanted if train_folders[h].resolve() == test_folders[h].resolve()}
+        if overlap and same:
+            raise ValueError(f"days {overlap[:5]} would be both trained on and scored (households {sorted(same)})")
         data = {}
         for h in wanted:
             household = load_household(train_folders[h])

@@ -96,7 +96,13 @@ def test_eval_command_end_to_end(tmp_path, capsys):
 def test_eval_command_errors(tmp_path, capsys):
     assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--households", "Z",
                           "--out", str(tmp_path)]) == 2
-    assert "not in both data roots" in capsys.readouterr().out
+    assert "not in both data roots" in " ".join(capsys.readouterr().out.split())
     assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--queries",
                           "--out", str(tmp_path)]) == 2
     assert "issue 5" in capsys.readouterr().out
+
+
+def test_eval_refuses_to_score_training_days(tmp_path, capsys):
+    assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--households", "C",
+                          "--train-days", "000-059", "--test-days", "055-064", "--out", str(tmp_path)]) == 2
+    assert "both trained on and scored" in " ".join(capsys.readouterr().out.split())
