@@ -56,7 +56,7 @@ class _Decoders:
         return decoder(data)
 
 
-def _is_truncated(path: Path) -> bool:
+def is_truncated(path: Path) -> bool:
     """True when the file has no readable footer/summary (so its index cannot be used)."""
     with open(path, "rb") as f:
         if path.stat().st_size < 2 * len(MAGIC):
@@ -117,7 +117,7 @@ class Recording:
                     raise McapError(f"{p}: not an MCAP file")
 
     def _raw(self, path: Path, topics_for, starting_at, ending_before):
-        if _is_truncated(path):
+        if is_truncated(path):
             for schema, channel, msg in _scan_messages(path):
                 if topics_for(channel.topic) and (starting_at is None or msg.log_time >= starting_at) and (
                     ending_before is None or msg.log_time < ending_before
@@ -176,7 +176,7 @@ class Recording:
     def metadata(self) -> Iterator[tuple[Path, str, dict[str, str]]]:
         """(file, record name, key-values) for every metadata record, truncated files included."""
         for path in self.files:
-            if _is_truncated(path):
+            if is_truncated(path):
                 for _, rec in scan(path):
                     if isinstance(rec, Metadata):
                         yield path, rec.name, dict(rec.metadata)
@@ -194,4 +194,4 @@ class Recording:
         return list(seen.values())
 
     def truncated_files(self) -> list[Path]:
-        return [p for p in self.files if _is_truncated(p)]
+        return [p for p in self.files if is_truncated(p)]

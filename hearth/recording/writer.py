@@ -227,7 +227,11 @@ class SessionWriter:
         return self._current.path
 
     def _open(self) -> None:
-        index = len(self.files)
+        # continue the numbering after files already there (a restarted recorder with a fixed
+        # session id appends _002, _003, ... and never overwrites)
+        index = int(self.files[-1].stem.rsplit("_", 1)[1]) + 1 if self.files else 0
+        while file_path(self.out_dir, self.session.id, index).exists():
+            index += 1
         path = file_path(self.out_dir, self.session.id, index)
         self._current = McapFileWriter(path, self.config)
         self._current.add_metadata(SESSION_METADATA, self.session.metadata(index))

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from pathlib import Path
 
 from hearth.bus import Sample, keys
 from hearth.recording import SessionInfo, WriterConfig
+from hearth.recording.reader import is_truncated
 from hearth.runtime import ConfigError, Service, ServiceConfig, option
 
 from services.recorder.logic import Recorder, RecorderStats
@@ -48,6 +50,7 @@ class RecorderService(Service):
         self._sub = None
 
     def start(self) -> None:
+        self._warn_truncated()
         session = SessionInfo(self.home, dict(self.config.models), dataclasses.asdict(self.config),
                               session_id=self.config.session_id)
         # fixed keys, so the runner can copy the counters while the writer thread sets them
@@ -55,6 +58,14 @@ class RecorderService(Service):
         self.recorder = Recorder(self.config.out_dir, session, self.writer_config,
                                  on_stats=lambda c: dict.update(self.counters, c))  # set, not add (Counter.update adds)
         self._sub = self.bus.subscribe_raw(self.key_expr, self.on_sample)
+
+    def _warn_truncated(self) -> None:
+        """A file left without its footer by a crash (a previous run killed) is worth a word."""
+        out = Path(self.config.out_dir)
+        for path in sorted(out.glob("*.mcap")) if out.is_dir() else []:
+            if is_truncated(path):
+                self.log.warning("%s was not closed (recorder killed?): `hearth audit recover %s --out %s`",
+                                 path, path, path.with_suffix(".recovered.mcap"))
 
     def on_sample(self, s: Sample) -> None:
         self.recorder.submit(s.key, s.payload, s.schema)

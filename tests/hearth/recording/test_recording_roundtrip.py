@@ -137,3 +137,16 @@ def test_writer_refuses_to_overwrite_a_recording(tmp_path):
     with pytest.raises(FileExistsError):
         McapFileWriter(tmp_path / "a.mcap")
     assert (tmp_path / "a.mcap").read_bytes() == b"precious"
+
+
+def test_a_restarted_session_continues_the_numbering(tmp_path):
+    info = SessionInfo("h1", session_id="fixed")
+    for run in range(2):
+        with SessionWriter(tmp_path, info, WriterConfig(rotate_bytes=3000, chunk_bytes=1024, compression="none")) as w:
+            for i in range(60):
+                w.write_message("hearth/h1/a/b", timestamp_pb2.Timestamp(seconds=run * 100 + i))
+        assert len(w.files) >= 2
+    names = sorted(p.name for p in tmp_path.glob("fixed_*.mcap"))
+    assert names == [f"fixed_{i:03d}.mcap" for i in range(len(names))]
+    seconds = [m.message.seconds for m in Recording(sorted(tmp_path.glob("fixed_*.mcap"))).messages()]
+    assert seconds == list(range(60)) + list(range(100, 160))

@@ -125,6 +125,11 @@ def test_sigkilled_recorder_recovers_all_but_the_chunk_in_progress(zenoh_router,
     labels = [m.sequence for m in Recording(out).messages(key="**/label", decode=False)]
     assert labels == list(range(1, len(labels) + 1))  # a clean prefix
 
+    again = _start_recorder(hearth_process, zenoh_router, tmp_path)  # restarted: a new file, a warning
+    assert "was not closed" in again.output and path.name in again.output
+    assert again.stop() == 0
+    assert len(list(tmp_path.glob("*.mcap"))) == 2
+
 
 @pytest.mark.timeout(120)
 def test_replay_publishes_the_same_messages(zenoh_router, hearth_process, tmp_path):
