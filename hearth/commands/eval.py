@@ -85,6 +85,21 @@ def table(results: dict, p: str):
     return t
 
 
+def group_table(results: dict):
+    """Macro F1 at 30 minutes by consistency group, one row per availability."""
+    from rich.table import Table
+
+    t = Table(title=f"{results['model']}: {10 * HEADLINE_WINDOW}-minute F1 by activity consistency (macro; moves)")
+    t.add_column("labels", no_wrap=True)
+    for g in breakdown.GROUPS:
+        t.add_column(g, justify="right")
+    for p, run in results["availability"].items():
+        groups = run["macro"].get("groups", {})
+        t.add_row(f"{p} %", *(f"{groups[g]['f1'][HEADLINE_WINDOW - 1]:.3f} ({groups[g]['moves']})" if g in groups else "-"
+                              for g in breakdown.GROUPS))
+    return t
+
+
 def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     from rich.console import Console
@@ -145,6 +160,7 @@ def main(argv: list[str]) -> int:
                                                  "export": str(path)}
     for p in results["availability"]:
         console.print(table(results, p))
+    console.print(group_table(results))
     (args.out / "results.json").write_text(json.dumps(results, indent=1))
     figures = plots.all_figures(results, args.out)
     console.print(f"wrote {args.out / 'results.json'}, the export(s) and {', '.join(str(f) for f in figures)}")

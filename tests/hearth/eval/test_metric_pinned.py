@@ -106,3 +106,30 @@ def test_tally_sums_to_count_by_true_activity():
 @pytest.mark.parametrize("counts,expected", [([0, 0, 0], 0.0), ([1, 1, 0], 2 / 3), ([3, 1, 2], 6 / 9)])
 def test_f1(counts, expected):
     assert f1(np.array(counts)) == pytest.approx(expected)
+
+
+def _first_moves_by_loops(household, day, refs):
+    """The definition read literally: for each r, w, object, scan r+1 … r+w for the first change."""
+    out = np.full((len(refs), 6, len(household.movable)), NO_MOVE)
+    for j, r in enumerate(refs):
+        for w in range(1, 7):
+            for m, i in enumerate(household.movable):
+                for k in range(r + 1, r + w + 1):
+                    if day.location[k, i] != day.location[r, i]:
+                        out[j, w - 1, m] = day.location[k, i]
+                        break
+    return out
+
+
+def test_vectorised_ground_truth_matches_the_definition_on_real_days():
+    from pathlib import Path
+
+    from hearth.data import load_days, load_household
+
+    root = Path(__file__).resolve().parents[3].parent / "shared" / "homer_plus" / "householdA"
+    if not root.exists():
+        pytest.skip("shared/homer_plus not present")
+    h = load_household(root)
+    refs = reference_ticks(109)
+    for day in load_days(root, h, ["007", "061"]):
+        assert np.array_equal(ground_truth(h, day, refs), _first_moves_by_loops(h, day, refs))
