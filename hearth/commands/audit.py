@@ -37,9 +37,11 @@ def _add_files(p: argparse.ArgumentParser, many: bool = True) -> None:
 
 
 def _add_filters(p: argparse.ArgumentParser, key_required: bool = False) -> None:
-    p.add_argument("--key", required=key_required, default=None if key_required else "**", metavar="GLOB",
-                   help="key expression to select channels, e.g. 'hearth/*/predictor/**' "
+    p.add_argument("--key", action="append", required=key_required, metavar="GLOB",
+                   help="key expression to select channels, e.g. 'hearth/*/predictor/**'; repeat for more "
                         + ("(required)" if key_required else "(default: all)"))
+    p.add_argument("--exclude", action="append", default=[], metavar="GLOB",
+                   help="leave out channels matching this key expression (repeatable)")
     p.add_argument("--since", metavar="TIME", help="household time to start from (inclusive)")
     p.add_argument("--until", metavar="TIME", help="household time to stop at (exclusive)")
 
@@ -58,7 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
             "(home, models, start), and per channel (key and schema) the message count, bytes and\n"
             "household time span. Truncated files are counted up to their last complete chunk.")
     _add_files(s)
-    s.add_argument("--key", default=None, metavar="GLOB", help="only channels matching this key expression")
+    s.add_argument("--key", action="append", metavar="GLOB",
+                   help="only channels matching this key expression (repeatable)")
 
     s = add("show", "print messages, decoded, filtered by key and household time",
             "Print recorded messages in order, decoded with the schemas stored in the file:\n"
@@ -109,6 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--speed", type=float, default=1.0,
                    help="1 = as recorded, 10 = ten times faster, 0 = as fast as possible (default: %(default)s)")
     s.add_argument("--home", default=None, help="replace the <home> key segment with this one")
+    s.add_argument("--with-health", action="store_true",
+                   help="also replay the services' recorded health messages (left out by default)")
     s.add_argument("--wait-subscribers", type=float, default=1.0, metavar="S",
                    help="seconds to wait after connecting, so subscribers are matched (default: %(default)s)")
     return p
@@ -137,6 +142,16 @@ def _household_bounds(rec, args) -> tuple[int | None, int | None]:
     since = parse_household_time(args.since, first) if args.since else None
     until = parse_household_time(args.until, first) if args.until else None
     return since, until
+
+
+def _selected(rec, args, **kw):
+    """rec.messages() with the --key / --exclude / --since / --until of the command line."""
+    since, until = _household_bounds(rec, args)
+    exclude = list(args.exclude)
+    if getattr(args, "action", "") == "replay" and not args.with_health:
+        exclude.append("hearth/*/*/health")
+    return rec.messages(key=args.key, exclude=exclude or None, household_since_ns=since,
+                        household_until_ns=until, **kw)
 
 
 def _info(args) -> int:
@@ -180,10 +195,9 @@ def _show(args) -> int:
     from hearth.recording.summary import format_ns
 
     rec = Recording(_files(args))
-    since, until = _household_bounds(rec, args)
     limit = args.limit or None
     n = 0
-    for m in rec.messages(key=args.key, household_since_ns=since, household_until_ns=until, limit=limit):
+    for m in _selected(rec, args, limit=limit):
         n += 1
         head = f"{format_ns(m.publish_time_ns)}  {m.key}  {m.schema_name or '(opaque)'}  #{m.sequence}"
         if m.message is None:
@@ -212,13 +226,12 @@ def _export(args) -> int:
     from hearth.recording.reader import Recording
 
     rec = Recording(_files(args))
-    since, until = _household_bounds(rec, args)
     write = FORMATS[args.format]
     with Progress(transient=True) as progress:
         task = progress.add_task("exporting", total=None)
 
         def messages():
-            for m in rec.messages(key=args.key, household_since_ns=since, household_until_ns=until):
+            for m in _selected(rec, args):
                 progress.advance(task)
                 yield m
 
@@ -260,17 +273,15 @@ def _replay(args) -> int:
     from hearth.recording.replay import replay
 
     rec = Recording(_files(args))
-    since, until = _household_bounds(rec, args)
     sessions = rec.sessions()
     home = args.home or (sessions[0].home if sessions else "replay")
-    total = sum(1 for _ in rec.messages(key=args.key, household_since_ns=since, household_until_ns=until,
-                                        decode=False))
+    total = sum(1 for _ in _selected(rec, args, decode=False))
     with ZenohBus(home, "replay", router=args.router) as bus:
         publish = bus.publish_raw  # the recorded bytes as they are (Header.seq kept)
         time.sleep(args.wait_subscribers)
         with Progress() as progress:
             task = progress.add_task(f"replaying at {args.speed:g}x" if args.speed else "replaying", total=total)
-            rep = replay(rec.messages(key=args.key, household_since_ns=since, household_until_ns=until, decode=False),
+            rep = replay(_selected(rec, args, decode=False),
                          publish, speed=args.speed, home=args.home, on_progress=lambda k: progress.advance(task, k))
     print(f"published {rep.published} messages to {args.router}: {rep.recorded_span_s:.1f} s recorded "
           f"in {rep.wall_s:.1f} s (worst lag {rep.max_lag_s * 1000:.0f} ms)")

@@ -104,6 +104,12 @@ def _scan_messages(path: Path) -> Iterator[tuple[Schema | None, Channel, Message
         log.warning("%s: %s; read what came before (`hearth audit recover` makes a clean copy)", path, res.stop_reason)
 
 
+def _patterns(value: str | Iterable[str] | None) -> list[str] | None:
+    if value is None:
+        return None
+    return [value] if isinstance(value, str) else list(value)
+
+
 class Recording:
     """One or more MCAP files read as one stream, in file order."""
 
@@ -140,17 +146,24 @@ class Recording:
 
     def messages(
         self,
-        key: str | None = None,
+        key: str | Iterable[str] | None = None,
         since_ns: int | None = None,
         until_ns: int | None = None,
         household_since_ns: int | None = None,
         household_until_ns: int | None = None,
         decode: bool = True,
         limit: int | None = None,
+        exclude: str | Iterable[str] | None = None,
     ) -> Iterator[RecordedMessage]:
-        """Messages whose key matches `key` (a key expression; None = all), received in
-        [since_ns, until_ns) and stamped in household time [household_since_ns, household_until_ns)."""
-        topics_for = (lambda t: True) if key is None else (lambda t: key_matches(key, t))
+        """Messages whose key matches `key` (a key expression or several; None = all) and none of
+        `exclude`, received in [since_ns, until_ns) and stamped in household time
+        [household_since_ns, household_until_ns)."""
+        wanted, unwanted = _patterns(key), _patterns(exclude) or []
+
+        def topics_for(topic: str) -> bool:
+            return (wanted is None or any(key_matches(p, topic) for p in wanted)) and not any(
+                key_matches(p, topic) for p in unwanted)
+
         decoders = _Decoders()
         n = 0
         for path in self.files:

@@ -114,6 +114,11 @@ def test_audit_commands_on_real_files(make_session, tmp_path, capsys):
     assert len(lines) == 3 and all("hearth/h1/activity/label" in line for line in lines)
     assert lines[0].startswith("2026-03-02 08:30:00.000") and 'label: "watching_tv"' in lines[0]
 
+    assert audit.main(["show", path, "--key", "**/label", "--key", "**/clock", "--exclude", "**/sim/**",
+                       "--limit", "0"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 40 and all("/activity/label" in line for line in lines)
+
     assert audit.main(["verify", path]) == 0
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(w.files[0].read_bytes()[: w.files[0].stat().st_size // 2])
