@@ -6,7 +6,9 @@ and encodes `TickPrediction` back. Two phases:
 - observation: scene graphs and activity labels are collected per household tick into a `DayLog`;
   a finished day becomes a `Day`. Once `observe_days` days are in, a model chosen by name
   (`hearth.model.build(name)`) is fitted on them (`TrainJob`, picklable so the service can run it
-  in another process), or a shipped checkpoint is loaded instead and observation is skipped.
+  in another process), or a shipped checkpoint is loaded instead and observation is skipped. A refit
+  (`retrain_every_days`) trains afresh on the observed days: `Predictor.fit` has no warm start, so
+  there is no fine-tuning of a checkpoint's weights.
 - assistance: at every tick r a prediction from the *partial* day: only `location[0..r]` and
   `activity[0..r-1]` are real; every later tick repeats `location[r]` and reads `unknown`, so the
   model cannot see the future (EVALUATION.md "what may be seen").
@@ -159,13 +161,13 @@ class TrainJob:
         return predictor
 
 
-def load_checkpoint(path: str) -> Predictor:
-    """A shipped, already fitted predictor. Needs hearth.model.checkpoints (the models issue)."""
+def load_checkpoint(model: str, path: str, options: dict | None = None) -> Predictor:
+    """A shipped, already fitted predictor: `build(model, checkpoint=path)` (the neural models
+    `stot` and `slatepro` load their checkpoints that way; count baselines have none)."""
     try:
-        from hearth.model import checkpoints
-    except ImportError as e:
-        raise RuntimeError(f"cannot load checkpoint {path!r}: hearth.model.checkpoints is missing ({e})") from e
-    return checkpoints.load(path)
+        return build(model, **(options or {}), checkpoint=path)
+    except TypeError as e:
+        raise ValueError(f"model {model!r} does not load checkpoints ({e})") from None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -241,7 +243,7 @@ class PredictorLogic:
         self._training = False
         self.dropped: dict[str, int] = {"unknown_node": 0, "unknown_label": 0, "off_grid": 0, "late": 0}
         if self.config.checkpoint:
-            self.install(load_checkpoint(self.config.checkpoint))
+            self.install(load_checkpoint(self.config.model, self.config.checkpoint, self.config.model_options))
 
     # -- observation ---------------------------------------------------------------------------
     @property

@@ -31,7 +31,7 @@ class PredictorServiceConfig(ServiceConfig):
                             "folder with the household.json whose vocabulary the home uses")
     model: str = option("lookup", "predictor by registry name: persistence, lookup, markov, fremen, stot, slatepro")
     model_options: dict = option({}, "keyword arguments for the model (JSON mapping)")
-    checkpoint: str = option("", "a fitted model to load instead of observing and training")
+    checkpoint: str = option("", "a fitted model (stot/slatepro checkpoint) to load instead of observing and training")
     train_folder: str = option("", "a HOMER+-format folder to fit on at start (skips the observation phase)")
     train_days: int = option(0, "how many days of train_folder to fit on (0 = all); the last val_days validate")
     observe_days: int = option(3, "observed days before the first fit")
@@ -61,8 +61,8 @@ class PredictorService(Service):
                 model=cfg.model, model_options=dict(cfg.model_options), checkpoint=cfg.checkpoint,
                 observe_days=cfg.observe_days, val_days=cfg.val_days, retrain_every_days=cfg.retrain_every_days,
                 min_publish_prob=cfg.min_publish_prob))
-        except (RuntimeError, OSError, ValueError) as e:
-            raise ConfigError(f"predictor checkpoint: {e}") from None
+        except (RuntimeError, OSError, ValueError) as e:  # includes the checkpoint loader's own errors
+            raise ConfigError(f"predictor checkpoint {cfg.checkpoint!r}: {e}") from None
 
     def start(self) -> None:
         cfg = self.config
@@ -134,6 +134,8 @@ class PredictorService(Service):
             job = self.logic.train_job()
             if job is not None:
                 self._start_training(job)
+            for older in sorted(k for k in self._pending if k < at):  # a later tick came: no more waiting
+                self._label_timeout(older)
             day, tick = at
             if not self.logic.can_predict(tick) or at in self._done:
                 return
@@ -166,6 +168,7 @@ class PredictorService(Service):
         with self._lock:
             waiting = self._pending.pop(at, None)
             if waiting is not None:
+                waiting[1].cancel()
                 self.counters["predicted_without_label"] += 1
                 self._predict(at, waiting[0])
 
