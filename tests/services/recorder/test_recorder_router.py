@@ -156,3 +156,44 @@ def test_replay_publishes_the_same_messages(zenoh_router, hearth_process, tmp_pa
     schemas = {k.split("/")[3]: s for k, _, s in got}
     assert schemas["clock"] == "hearth.v1.Clock" and schemas["label"] == "hearth.v1.ActivityObservation"
     assert "published" in replayer.output
+
+
+@pytest.mark.timeout(180)
+def test_a_service_rerun_on_a_replayed_session_gives_the_same_outputs(zenoh_router, hearth_process, tmp_path):
+    """Record the activity service at work, replay only its inputs into a fresh one under another
+    home, and get the same labels: the point of `audit replay`."""
+    from hearth.msgs import RawActivityLabel
+
+    activity_args = ["run", "activity", "--router", zenoh_router.endpoint, "--vocabulary", "unknown,cooking,eating,idle",
+                     "--smoother", "majority", "--window", "3"]
+    rec = _start_recorder(hearth_process, zenoh_router, tmp_path)
+    first = hearth_process([*activity_args, "--home", HOME])
+    first.wait_for("activity ready", timeout=30)
+    words = ["Cooking", "cooking", "eating", "Cooking", "idle", "idle", "eating", "eating", "tv", "idle"] * 3
+    with ZenohBus(HOME, "sim", router=zenoh_router.endpoint) as bus:
+        raw = bus.publisher(keys.raw_activity(HOME, "cam"), RawActivityLabel)
+        clock = bus.publisher(keys.clock(HOME), Clock)
+        assert raw.wait_for_subscribers(10) and clock.wait_for_subscribers(10)
+        for k, word in enumerate(words):
+            raw.put(RawActivityLabel(header=Header(stamp_ns=10**18 + k), label=word, confidence=0.9))
+            clock.put(Clock(header=Header(stamp_ns=10**18 + k), tick=k))
+            time.sleep(0.02)
+        _wait_recorded(bus, 3 * len(words))
+    first.stop()
+    rec.stop()
+    (path,) = tmp_path.glob("*.mcap")
+    recorded = [(m.message.tick, m.message.label) for m in Recording(path).messages(key=keys.activity_label(HOME))]
+    assert len(recorded) == len(words)
+
+    second = hearth_process([*activity_args, "--home", "again"])
+    second.wait_for("activity ready", timeout=30)
+    got: list[tuple[int, str]] = []
+    with ZenohBus("again", "listener", router=zenoh_router.endpoint) as listener:
+        listener.subscribe(keys.activity_label("again"), ActivityObservation, lambda k, m: got.append((m.tick, m.label)))
+        replayer = hearth_process(["audit", "replay", str(path), "--router", zenoh_router.endpoint, "--home", "again",
+                                   "--key", "hearth/*/cam/**", "--key", "hearth/*/sim/clock", "--speed", "2"])
+        assert replayer.proc.wait(60) == 0, replayer.output
+        deadline = time.monotonic() + 10
+        while len(got) < len(recorded) and time.monotonic() < deadline:
+            time.sleep(0.05)
+    assert got == recorded
