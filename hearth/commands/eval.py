@@ -38,6 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--test-days", default="060-064", help="day names to score (default 060-064, the validation days)")
     p.add_argument("--seed", type=int, default=0, help="seed of the availability masks (default 0)")
     p.add_argument("--folds", type=int, help="cross-validation folds inside the training days (default: the model's, 5)")
+    p.add_argument("--consistency", choices=["least_consistent", "most_frequent"], default="least_consistent",
+                   help="how an object gets its consistency group: the least consistent activity it moves during "
+                        "on training days (EVALUATION.md, default) or the one it moves during most often")
     p.add_argument("--queries", action="store_true", help="interactive mode with one question per reference")
     p.add_argument("--export", type=Path, help="JSON-lines export file (default OUT/predictions.jsonl; "
                    "with several availabilities _aP is added before the suffix)")
@@ -134,7 +137,8 @@ def main(argv: list[str]) -> int:
         return 2
 
     args.out.mkdir(parents=True, exist_ok=True)
-    results = {"model": args.model, "seed": args.seed, "train_days": args.train_days, "test_days": args.test_days,
+    results = {"model": args.model, "seed": args.seed, "consistency_rule": args.consistency,
+               "train_days": args.train_days, "test_days": args.test_days,
                "train": str(args.train), "test": str(args.test), "availability": {}}
     n_days = sum(len(t) for _, _, t in data.values()) * len(args.availability)
     with Progress(console=console, transient=True) as progress:
@@ -146,7 +150,7 @@ def main(argv: list[str]) -> int:
                 model, info = _fitted(args, household, train, p, console)
                 progress.update(task, description=f"scoring {h} @ {p:g} %")
                 ev = evaluate(model, household, test, p, args.seed, on_day=lambda d: progress.advance(task))
-                group, _ = breakdown.object_consistency(household, train)
+                group, _ = breakdown.object_consistency(household, train, args.consistency)
                 s = summarize(ev.C, household, group)
                 s.update(info, thresholds=[round(float(x), 4) for x in model.thresholds],
                          scoring_seconds=round(ev.seconds, 3), days=len(test))

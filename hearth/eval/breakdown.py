@@ -14,30 +14,40 @@ GROUPS = ("consistent", "moderate", "inconsistent", "never_moved")
 CONSISTENT_BELOW, INCONSISTENT_ABOVE = 0.5, 1.0  # hours of start-time standard deviation
 
 
-def object_consistency(household: Household, train_days: list[Day]) -> tuple[np.ndarray, np.ndarray]:
+def object_consistency(household: Household, train_days: list[Day],
+                       rule: str = "least_consistent") -> tuple[np.ndarray, np.ndarray]:
     """(group index per movable object, σ hours per object; nan if it never moves during a rated activity).
 
     An object belongs to the activities during which it moves on training days (a move between
     ticks k-1 and k happens during activity[k-1]) and takes the least consistent (largest σ) of
-    them. Labels without a σ (idle, unknown) are ignored.
+    them (EVALUATION.md). rule="most_frequent" instead takes the activity it moves during most
+    often (on HOMER+ this gives a split nearer the paper's 39/31/30 % of moves). Labels without a
+    σ (idle, unknown) are ignored.
     """
+    if rule not in ("least_consistent", "most_frequent"):
+        raise ValueError(f"unknown consistency rule {rule!r}")
     M = len(household.movable)
     sigma_of = np.full(len(household.activities), np.nan)
     for a, s in household.activity_stdev_hours.items():
         if a in household.activity_index:
             sigma_of[household.activity_index[a]] = s
-    sigma = np.full(M, -np.inf)
+    moves = np.zeros((M, len(household.activities)))  # moves of each object during each activity
     for day in train_days:
         loc = day.location[:, household.movable]
         k, m = np.nonzero(loc[1:] != loc[:-1])  # move between tick k and k+1, during activity[k]
-        s = sigma_of[day.activity[k]]
-        ok = ~np.isnan(s)
-        np.maximum.at(sigma, m[ok], s[ok])
-    sigma = np.where(np.isinf(sigma), np.nan, sigma)
+        np.add.at(moves, (m, day.activity[k]), 1)
+    moves[:, np.isnan(sigma_of)] = 0
+    rated = moves.sum(axis=1) > 0
+    if rule == "least_consistent":
+        chosen = np.where(moves > 0, sigma_of[None, :], -np.inf).max(axis=1)
+    else:
+        chosen = sigma_of[moves.argmax(axis=1)]
+    sigma = np.where(rated, chosen, np.nan)
     group = np.full(M, GROUPS.index("never_moved"))
-    group[sigma < CONSISTENT_BELOW] = GROUPS.index("consistent")
-    group[(sigma >= CONSISTENT_BELOW) & (sigma <= INCONSISTENT_ABOVE)] = GROUPS.index("moderate")
-    group[sigma > INCONSISTENT_ABOVE] = GROUPS.index("inconsistent")
+    with np.errstate(invalid="ignore"):
+        group[sigma < CONSISTENT_BELOW] = GROUPS.index("consistent")
+        group[(sigma >= CONSISTENT_BELOW) & (sigma <= INCONSISTENT_ABOVE)] = GROUPS.index("moderate")
+        group[sigma > INCONSISTENT_ABOVE] = GROUPS.index("inconsistent")
     return group, sigma
 
 
