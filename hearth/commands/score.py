@@ -14,7 +14,7 @@ from pathlib import Path
 
 from hearth.data import DataError, household_folders, load_days, load_household
 from hearth.eval import breakdown
-from hearth.eval.export import score
+from hearth.eval.export import query_rate, score
 from hearth.eval.protocol import macro, parse_day_range, summarize
 
 
@@ -39,6 +39,9 @@ def recount(export: Path, data: Path, train: Path | None = None, train_days: str
             days = load_days(folder, load_household(folder), parse_day_range(train_days))
             group, _ = breakdown.object_consistency(household, days)
         households[h] = summarize(C, household, group)
+    rates = query_rate(export)
+    for h, s in households.items():
+        s["query_rate"] = round(rates[h], 4)
     return {"households": households, "macro": macro(households)}
 
 
@@ -55,6 +58,8 @@ def main(argv: list[str]) -> int:
         console.print(f"[red]hearth score: {e}[/]")
         return 2
     console.print(table({"model": args.export.name, "availability": {"": summary}}, ""))
+    rates = {h: s["query_rate"] for h, s in summary["households"].items()}
+    console.print("query rate (questions / predictions): " + ", ".join(f"{h} {r:.1%}" for h, r in rates.items()))
     if args.json:
         args.json.write_text(json.dumps(summary, indent=1))
     return 0

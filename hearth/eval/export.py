@@ -96,6 +96,15 @@ def _arrays(household: Household, records: dict[int, dict], refs: np.ndarray, so
     return predicted, dest
 
 
+def query_rate(path: str | Path) -> dict[str, float]:
+    """{household: questions asked / predictions made} of an export file."""
+    out = {}
+    for h, per_day in read(path).items():
+        recs = [rec for day in per_day.values() for rec in day.values()]
+        out[h] = sum("query" in rec for rec in recs) / max(len(recs), 1)
+    return out
+
+
 def score(path: str | Path, data: str | Path) -> dict[str, tuple[Household, np.ndarray]]:
     """Recount an export file: {household: (household, C[A, W, M, 3])} over every day it covers.
 

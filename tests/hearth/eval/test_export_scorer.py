@@ -106,3 +106,16 @@ def test_eval_refuses_to_score_training_days(tmp_path, capsys):
     assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--households", "C",
                           "--train-days", "000-059", "--test-days", "055-064", "--out", str(tmp_path)]) == 2
     assert "both trained on and scored" in " ".join(capsys.readouterr().out.split())
+
+
+def test_query_rate_from_export(run, tmp_path):
+    _, _, path, _ = run
+
+    def ask_twice(ls):
+        for i in (3, 9):
+            rec = json.loads(ls[i])
+            rec["query"] = {"kind": "object", "about": "cup", "answer": True}
+            ls[i] = json.dumps(rec)
+
+    assert export.query_rate(_rewrite(tmp_path, path, ask_twice)) == {"B": pytest.approx(2 / 204)}
+    assert export.query_rate(path) == {"B": 0.0}
