@@ -147,3 +147,28 @@ def test_demo_placeholder_runs_and_stops_cleanly():
     r = subprocess.run([str(hearth), "demo", "--ticks", "4"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "hearth/demo/alive/activity" in r.stdout and "'activity': 0" in r.stdout
+
+
+def test_hub_links_to_cloud_with_the_shipped_configs(hearth_process, wait_until):
+    """deploy/zenoh: a service on the hub and one on the cloud router see each other's messages."""
+    from hearth.runtime.processes import free_port
+
+    cloud_ep, hub_ep = f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
+    cloud = hearth_process(["router", "--config", "deploy/zenoh/cloud.json5", "--listen", cloud_ep])
+    cloud.wait_for("router ready")
+    hub = hearth_process(["router", "--config", "deploy/zenoh/hub.json5", "--listen", hub_ep,
+                          "--connect", cloud_ep])
+    hub.wait_for("router ready")
+    assert f"linking to {cloud_ep}" in hub.output
+    with ZenohBus(HOME, "home", router=hub_ep, config_file="deploy/zenoh/client.json5") as home, \
+            ZenohBus(HOME, "trainer", router=cloud_ep, config_file="deploy/zenoh/client.json5") as trainer:
+        got = []
+        trainer.subscribe(keys.clock(HOME), Clock, lambda k, m: got.append(m.tick))
+        pub = home.publisher(keys.clock(HOME), Clock)
+        assert pub.wait_for_subscribers(15), "hub never learnt of the cloud-side subscriber"
+        for t in range(20):
+            pub.put(Clock(tick=t))
+        assert wait_until(lambda: len(got) == 20, 10) and got == list(range(20))
+        token = trainer.liveliness_token(keys.alive(HOME, "trainer"))
+        assert wait_until(lambda: keys.alive(HOME, "trainer") in home.alive(keys.alive_any(HOME)), 10)
+        token.close()
