@@ -60,7 +60,7 @@ class ActivityService(Service):
         self.bus.subscribe(keys.clock(self.home, self.config.clock_source), Clock, self.on_clock)
 
     def on_raw(self, key: str, msg: RawActivityLabel) -> None:
-        recogniser = keys.parse(key).service
+        recogniser = key.split("/")[2]  # hearth/<home>/<recogniser>/raw_activity
         with self._lock:
             self.logic.observe(msg.label, msg.confidence, recogniser)
             self.counters.update(self.logic.counts)
