@@ -17,9 +17,6 @@ from __future__ import annotations
 
 import argparse
 import shutil
-import socket
-import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -75,41 +72,20 @@ def bench_recorder_path(n: int, tmp: Path) -> None:
           f"seq gaps {s.seq_gaps}, queue peak {s.queue_peak})")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _spawn(args: list[str]) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "hearth.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-
-
-def _wait_line(proc: subprocess.Popen, text: str, timeout: float = 30) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if text in line:
-            return
-        if not line and proc.poll() is not None:
-            break
-    raise RuntimeError(f"{proc.args} did not print {text!r}")
-
-
 def bench_e2e(n: int, tmp: Path) -> None:
     from hearth.bus import ZenohBus, keys
     from hearth.msgs import ServiceHealth
+    from hearth.runtime.processes import free_port, spawn_hearth, stop, wait_for_line
 
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
     out = tmp / "e2e"
     procs = []
     try:
-        procs.append(_spawn(["router", "--listen", endpoint, "--no-connect", "--log-level", "WARNING"]))
-        _wait_line(procs[-1], "router ready")
-        procs.append(_spawn(["run", "recorder", "--router", endpoint, "--home", "bench", "--out-dir", str(out),
+        procs.append(spawn_hearth(["router", "--listen", endpoint, "--no-connect", "--log-level", "WARNING"]))
+        wait_for_line(procs[-1], "router ready", 30)
+        procs.append(spawn_hearth(["run", "recorder", "--router", endpoint, "--home", "bench", "--out-dir", str(out),
                              "--health-period-s", "0.25"]))
-        _wait_line(procs[-1], "recorder ready")
+        wait_for_line(procs[-1], "recorder ready", 30)
         # keep draining the children's output so they never block on a full pipe
         for p in procs:
             threading.Thread(target=lambda p=p: [None for _ in p.stdout], daemon=True).start()
@@ -132,8 +108,7 @@ def bench_e2e(n: int, tmp: Path) -> None:
             if not done.wait(120):
                 print(f"e2e: recorder wrote only {written[0]} of {n} within 120 s after publishing")
             dt = time.perf_counter() - t
-        procs[1].terminate()
-        procs[1].wait(60)
+        stop(procs[1], 60)  # SIGTERM: the recorder closes its file
         files = sorted(out.glob("*.mcap"))
         recorded = sum(1 for m in Recording(files).messages(key=KEY, decode=False))
         seqs_ok = all(verify(f).ok for f in files)
@@ -141,12 +116,7 @@ def bench_e2e(n: int, tmp: Path) -> None:
               f"recorded {recorded}/{n} published, lost {n - recorded}; files verify: {seqs_ok})")
     finally:
         for p in reversed(procs):
-            if p.poll() is None:
-                p.terminate()
-                try:
-                    p.wait(15)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+            stop(p)
 
 
 def main() -> None:
