@@ -53,7 +53,20 @@ def window_sum(x: np.ndarray, k: int, axis: int) -> np.ndarray:
     return np.moveaxis(c[hi] - c[lo], 0, axis)
 
 
-def training_samples(household: Household, days: list[Day]) -> dict[str, np.ndarray]:
+def context_label(household: Household, day: Day, refs: np.ndarray, mode: str = "last") -> np.ndarray:
+    """(R,) label a predictor may key on at each reference: activity[r-1] ("last"), or the most recent
+    observed label that is neither idle nor unknown ("last_active"; unknown if there is none)."""
+    if mode == "last":
+        return day.activity[refs - 1]
+    if mode != "last_active":
+        raise ValueError(f"unknown label mode {mode!r}")
+    act = day.activity
+    seen = (act != household.unknown_id) & (act != household.activity_index.get("idle", -1))
+    latest = np.maximum.accumulate(np.where(seen, np.arange(len(act)), -1))[refs - 1]
+    return np.where(latest >= 0, act[latest.clip(0)], household.unknown_id)
+
+
+def training_samples(household: Household, days: list[Day], label: str = "last") -> dict[str, np.ndarray]:
     """Flattened (reference, object) samples of training days: m, l, tick, last label, first dest per window."""
     from hearth.eval.metrics import ground_truth, reference_ticks
 
@@ -66,7 +79,7 @@ def training_samples(household: Household, days: list[Day]) -> dict[str, np.ndar
         parts["m"].append(np.tile(np.arange(M), len(refs)))
         parts["l"].append(day.location[refs][:, movable].ravel())
         parts["t"].append(np.repeat(refs, M))
-        parts["a"].append(np.repeat(day.activity[refs - 1], M))
+        parts["a"].append(np.repeat(context_label(household, day, refs, label), M))
         parts["dest"].append(truth.transpose(0, 2, 1).reshape(-1, WINDOWS))
     return {k: np.concatenate(v) for k, v in parts.items()}
 

@@ -1,7 +1,9 @@
 """`lookup`: a table per object of (current parent × time of day ± k ticks [× last label]) →
 first destination within the window.
 
-For object m at parent l at reference r with last observed label a = activity[r-1], the training
+For object m at parent l at reference r with last observed label a = activity[r-1] (or, with
+label="last_active", the latest label that is neither idle nor unknown, which survives masking
+better), the training
 samples with the same (m, l), reference within r ± k and (optionally) the same label are counted
 by their first destination within w ticks (or "stays"). The predicted destination is the most
 frequent one; its probability is its share, with the label-specific counts backed off towards the
@@ -17,21 +19,23 @@ import numpy as np
 from hearth.data import Day, Household
 from hearth.model.base import WINDOWS, Predictor, Relocations, register
 
-from .common import NO_MOVE, States, current, no_moves, training_samples, window_sum
+from .common import NO_MOVE, States, context_label, current, no_moves, training_samples, window_sum
 
 
 @register
 class Lookup(Predictor):
     name = "lookup"
-    search_space = {"k": [1, 2, 3], "backoff": [0.5, 2.0], "prior": [0.0, 1.0]}
+    search_space = {"k": [1, 2, 3], "backoff": [0.5, 2.0], "prior": [0.0, 1.0], "label": ["last", "last_active"]}
 
-    def __init__(self, k: int = 1, use_activity: bool = True, backoff: float = 2.0, prior: float = 0.0):
+    def __init__(self, k: int = 1, use_activity: bool = True, backoff: float = 2.0, prior: float = 0.0,
+                 label: str = "last"):
         super().__init__()
+        self.label = label
         self.k, self.use_activity, self.backoff, self.prior = int(k), bool(use_activity), float(backoff), float(prior)
         self.states: States | None = None
 
     def fit(self, household: Household, train_days: list[Day], val_days: list[Day]) -> None:
-        s = training_samples(household, train_days)
+        s = training_samples(household, train_days, self.label)
         N, T, A = household.n_nodes, household.n_ticks, len(household.activities)
         st = States(N, s["m"] * N + s["l"],
                     ((s["m"] * N + s["l"])[:, None] * N + s["dest"])[s["dest"] != NO_MOVE])
@@ -62,7 +66,7 @@ class Lookup(Predictor):
         m = np.broadcast_to(np.arange(M), (R, M))
         k_idx, found = st.state_of(m * st.N + cur)
         t = np.broadcast_to(refs[:, None], (R, M))
-        a = np.broadcast_to(day.activity[refs - 1][:, None], (R, M)) if self.use_activity else np.zeros((R, M), int)
+        a = np.broadcast_to(context_label(household, day, refs, self.label)[:, None], (R, M)) if self.use_activity else np.zeros((R, M), int)
         n_all = self.total_all[k_idx, t]  # (R, M)
         n_a = self.total[k_idx, t, a]
         best_p = np.zeros((R, WINDOWS, M))

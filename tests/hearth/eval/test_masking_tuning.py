@@ -49,8 +49,8 @@ def test_best_threshold_maximises_f1():
 
 
 def test_grid_and_folds():
-    assert len(grid(Lookup)) == 12 and grid(Lookup, {"k": 5, "backoff": 1.0, "prior": 0.0}) == [
-        {"k": 5, "backoff": 1.0, "prior": 0.0}]
+    assert len(grid(Lookup)) == 24 and grid(Lookup, {"k": 5, "backoff": 1.0, "prior": 0.0, "label": "last"}) == [
+        {"k": 5, "backoff": 1.0, "prior": 0.0, "label": "last"}]
     assert [len(f) for f in folds_of(60, 5)] == [12] * 5
 
 
@@ -82,6 +82,6 @@ def test_tuning_sees_only_training_days(household_c):
 
 def test_tuned_lookup_chooses_finite_thresholds(household_c):
     h, days = household_c
-    tuned = fit_tuned("lookup", h, days[:8], folds=4, fixed={"k": 2, "backoff": 2.0, "prior": 0.0})
+    tuned = fit_tuned("lookup", h, days[:8], folds=4, fixed={"k": 2, "backoff": 2.0, "prior": 0.0, "label": "last"})
     assert np.isfinite(tuned.thresholds).all() and (tuned.cv_f1 > 0.2).all()
     assert (tuned.predictor.thresholds == tuned.thresholds).all()

@@ -34,10 +34,13 @@ def perturbed(day, other, r):
     return type(day)(day.name, day.minutes, act, loc)
 
 
-@pytest.mark.parametrize("name", names())
-def test_predictions_ignore_the_future(name, data):
+CASES = [(n, getattr(_REGISTRY[n], "smoke_config", {})) for n in names()] + [("lookup", {"label": "last_active"})]
+
+
+@pytest.mark.parametrize("name,config", CASES, ids=[f"{n}{'-' + '-'.join(map(str, c.values())) if c else ''}" for n, c in CASES])
+def test_predictions_ignore_the_future(name, config, data):
     household, train, day, other = data
-    model = build(name, **getattr(_REGISTRY[name], "smoke_config", {}))
+    model = build(name, **config)
     model.fit(household, train, train[-1:])
     refs = reference_ticks(day.n_ticks)
     base = model.predict_day(household, day, refs)

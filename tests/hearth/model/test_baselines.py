@@ -52,8 +52,8 @@ def test_persistence_scores_zero(household_a):
 
 def test_lookup_reaches_the_published_level(household_a):
     # SLaTe-PRO's published 30-minute F1 with labels is 0.57 (test days); lookup must not be weaker
-    at_100 = _score("lookup", household_a, 100, k=2, backoff=2.0, prior=0.0)
-    at_0 = _score("lookup", household_a, 0, k=2, backoff=2.0, prior=0.0)
+    at_100 = _score("lookup", household_a, 100, k=2, backoff=2.0, prior=0.0, label="last")
+    at_0 = _score("lookup", household_a, 0, k=2, backoff=2.0, prior=0.0, label="last")
     assert at_100[2] > 0.6 and at_0[2] > 0.5
     assert at_100[2] > at_0[2]  # labels help
 
@@ -61,3 +61,19 @@ def test_lookup_reaches_the_published_level(household_a):
 def test_markov_and_fremen_are_real_baselines(household_a):
     assert _score("markov", household_a, k=1, prior=1.0)[2] > 0.5
     assert _score("fremen", household_a, order=16)[2] > 0.25
+
+
+def test_context_label_uses_only_the_past(household_a):
+    from hearth.model.baselines.common import context_label
+
+    h, train, _ = household_a
+    idle, unk, b = h.activity_index["idle"], h.unknown_id, h.activity_index["breakfast"]
+    act = np.full(109, idle)
+    act[10:13] = b
+    act[14] = unk
+    day = train[0].with_activity(act)
+    refs = np.array([10, 11, 13, 16, 60])
+    assert context_label(h, day, refs, "last").tolist() == [idle, b, b, idle, idle]
+    assert context_label(h, day, refs, "last_active").tolist() == [unk, b, b, b, b]
+    with pytest.raises(ValueError):
+        context_label(h, day, refs, "next")
