@@ -36,6 +36,7 @@ log = logging.getLogger(__name__)
 # Messages whose type this process cannot resolve are kept as opaque bytes on a schemaless channel.
 OPAQUE_ENCODING = "application/octet-stream"
 LIBRARY = "hearth.recording"
+_U64 = 1 << 64
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 
 
@@ -119,6 +120,8 @@ class McapFileWriter:
         channel = self._channels.get((key, schema_name))
         if channel is not None:
             return channel
+        if len(self._channels) >= 0xFFFE:  # MCAP channel ids are uint16
+            raise ValueError(f"{self.path}: too many channels (65534); not recording {key}")
         schema_id = self._schemas.get(schema_name)
         if schema_id is None:
             try:
@@ -145,14 +148,18 @@ class McapFileWriter:
         """Record one message. Household stamp and sequence come from its Header unless given."""
         if self.closed:
             raise ValueError(f"{self.path}: writer is closed")
-        channel = self._channel(key, schema_name)
         log_time = time.time_ns() if log_time_ns is None else log_time_ns
+        if not 0 <= log_time < _U64:  # checked before the mcap writer starts a record it cannot finish
+            raise ValueError(f"log time {log_time} is not a uint64 nanosecond count")
+        channel = self._channel(key, schema_name)
         if publish_time_ns is None or sequence is None:
             stamp = stamp_reader(schema_name)(data)
             if publish_time_ns is None:
                 publish_time_ns = stamp.stamp_ns if stamp else log_time
             if sequence is None:
                 sequence = stamp.seq if stamp else 0
+        if not 0 <= publish_time_ns < _U64:  # a publisher's bogus (e.g. negative) household stamp
+            publish_time_ns = log_time
         self._mcap.add_message(channel, log_time, data, publish_time_ns, sequence & 0xFFFFFFFF)
         self.messages += 1
         self._pending += 1

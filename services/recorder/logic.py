@@ -97,7 +97,8 @@ class Recorder:
                 self._write(*item)
             except Exception:  # a bad sample must not stop the recording
                 self.stats.write_errors += 1
-                log.exception("could not record a sample on %s", item[0])
+                if self.stats.write_errors <= 10 or self.stats.write_errors % 1000 == 0:  # no log floods
+                    log.exception("could not record a sample on %s (error #%d)", item[0], self.stats.write_errors)
             size = self._queue.qsize()
             if size > self.stats.queue_peak:
                 self.stats.queue_peak = size

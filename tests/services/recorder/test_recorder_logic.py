@@ -92,3 +92,18 @@ def test_service_records_a_home_through_the_runner(tmp_path):
     assert session.home == "h1" and session.models == {"predictor": "slate_pro"}
     assert session.config["out_dir"] == str(tmp_path)
     assert verify(path).ok
+
+
+def test_a_sample_that_cannot_be_written_is_counted_and_the_rest_recorded(tmp_path):
+    rec = Recorder(tmp_path, SessionInfo("h1"))
+    rec.submit("hearth/h1/activity/label", _label(1, 1), "hearth.v1.ActivityObservation")
+    rec.submit("hearth/h1/activity/label", _label(2, 2), "hearth.v1.ActivityObservation", receive_ns=-5)  # bad clock
+    rec.submit("hearth/h1/activity/label", _label(3, -7), "hearth.v1.ActivityObservation")  # negative stamp
+    rec.submit("hearth/h1/activity/label", b"not protobuf \xff", "hearth.v1.ActivityObservation")
+    rec.submit("hearth/h1/activity/label", _label(4, 4), "hearth.v1.ActivityObservation")
+    rec.close()
+    assert (rec.stats.received, rec.stats.written, rec.stats.write_errors) == (5, 4, 1)
+    assert verify(rec.files[0]).ok  # the failed sample left no half-written record behind
+    got = list(Recording(rec.files[0]).messages(decode=False))
+    assert [m.sequence for m in got] == [1, 3, 0, 4]
+    assert got[1].publish_time_ns == got[1].log_time_ns  # the negative stamp was not kept
