@@ -29,6 +29,8 @@ import numpy as np
 from hearth.data import UNKNOWN, Day, Household
 from hearth.model import WINDOWS, Predictor, Relocations, build
 
+from .state import StateStore
+
 log = logging.getLogger(__name__)
 
 NOT_SEEN = -1  # a node's parent not observed at a tick
@@ -136,6 +138,21 @@ class DayLog:
     def last_location(self) -> np.ndarray:
         return self.filled_location(self.household.n_ticks - 1)[-1]
 
+    _ARRAYS = ("prior", "observed", "activity", "graph_seen", "label_seen")
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {"day": np.array(self.day), **{k: getattr(self, k) for k in self._ARRAYS}}
+
+    @classmethod
+    def from_arrays(cls, household: Household, arrays: dict) -> "DayLog":
+        log_ = cls(household, int(arrays["day"]), np.asarray(arrays["prior"]))
+        for k in cls._ARRAYS:
+            if np.shape(arrays[k]) != np.shape(getattr(log_, k)):
+                raise ValueError(f"saved day log: {k} has shape {np.shape(arrays[k])}, expected "
+                                 f"{np.shape(getattr(log_, k))} (another household?)")
+            setattr(log_, k, np.array(arrays[k], dtype=getattr(log_, k).dtype))
+        return log_
+
 
 def _frozen_day(household: Household, name: str, location: np.ndarray, activity: np.ndarray) -> Day:
     minutes = household.start_minute + household.dt_minutes * np.arange(household.n_ticks, dtype=np.int64)
@@ -226,7 +243,8 @@ class PredictorLogic:
     """Observation, training hand-off and per-tick prediction for one household."""
 
     def __init__(self, household: Household, config: PredictorConfig | None = None,
-                 prior: np.ndarray | None = None, questions: QuestionPolicy | None = None):
+                 prior: np.ndarray | None = None, questions: QuestionPolicy | None = None,
+                 store: StateStore | None = None):
         self.household = household
         self.config = config or PredictorConfig()
         self.questions = questions
@@ -242,8 +260,36 @@ class PredictorLogic:
         self._last_finished = -1  # day number of the last finished day; its late messages are dropped
         self._training = False
         self.dropped: dict[str, int] = {"unknown_node": 0, "unknown_label": 0, "off_grid": 0, "late": 0}
+        self.store = None  # set after restoring, so that restoring does not write back what it read
         if self.config.checkpoint:
             self.install(load_checkpoint(self.config.model, self.config.checkpoint, self.config.model_options))
+        if store is not None:
+            self._restore(store)
+            self.store = store
+
+    def _restore(self, store: StateStore) -> None:
+        """Pick up the days, the model and the day in progress a previous run left in `store`."""
+        saved = store.load(self.household)
+        if saved.days:
+            self.days = [d for _, d in saved.days][-self.config.keep_days:]
+            self._last_finished = saved.days[-1][0]
+            self._prior = self.days[-1].location[-1].copy()
+        if saved.model is not None and self.model is None:
+            if saved.model_name == self.config.model:
+                self.install(saved.model)
+                self._days_at_fit = len(self.days)
+            else:
+                log.info("saved model %s is not the configured %s: it will be refitted", saved.model_name,
+                         self.config.model)
+        if saved.today is not None and int(saved.today["day"]) > self._last_finished:
+            self.log = DayLog.from_arrays(self.household, saved.today)
+        log.info("restored %d days, model %s, day in progress: %s", len(self.days), self.model_name or "none",
+                 self.log.day if self.log else "none")
+
+    def persist(self) -> None:
+        """Save the day in progress (call off the latency path, e.g. after publishing)."""
+        if self.store is not None and self.log is not None:
+            self.store.save_today(self.log.to_arrays())
 
     # -- observation ---------------------------------------------------------------------------
     @property
@@ -264,6 +310,8 @@ class PredictorLogic:
     def _finish_day(self) -> None:
         done = self.log
         self.days.append(done.complete())
+        if self.store is not None:
+            self.store.save_day(done.day, self.days[-1], self.household)
         self.days = self.days[-self.config.keep_days:]
         self._prior = done.last_location
         self._last_finished = done.day
@@ -317,6 +365,8 @@ class PredictorLogic:
     def install(self, model: Predictor) -> None:
         """Swap in a fitted model (from a TrainJob or a checkpoint); the next prediction uses it."""
         self.model, self.model_name, self._training = model, getattr(model, "name", type(model).__name__), False
+        if self.store is not None:
+            self.store.save_model(self.model_name, model)
         log.info("model %s installed", self.model_name)
 
     def training_failed(self, error: BaseException) -> None:

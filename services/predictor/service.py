@@ -23,6 +23,7 @@ from hearth.msgs import (ActivityObservation, ActivityProb, DestinationProb, Obj
 from hearth.runtime import ConfigError, Service, ServiceConfig, option, resolve_path
 from services.predictor.logic import (PredictorConfig, PredictorLogic, TickPrediction, TrainJob, day_and_tick,
                                       stamp_of)
+from services.predictor.state import StateStore
 
 
 @dataclass
@@ -40,6 +41,8 @@ class PredictorServiceConfig(ServiceConfig):
     label_wait_s: float = option(0.25, "wall seconds to wait for the previous tick's label before predicting without it")
     min_publish_prob: float = option(0.05, "moves less likely than this are left out of a Prediction")
     scene_graph_source: str = option("mapping", "service whose hearth/<home>/<it>/scene_graph is the home's state")
+    state_dir: str = option("", "folder to keep observed days, the fitted model and today's log in, so a restart "
+                                "rejoins where it left off ('' = keep nothing)")
 
 
 class PredictorService(Service):
@@ -60,7 +63,8 @@ class PredictorService(Service):
             self.logic = PredictorLogic(self.household, PredictorConfig(
                 model=cfg.model, model_options=dict(cfg.model_options), checkpoint=cfg.checkpoint,
                 observe_days=cfg.observe_days, val_days=cfg.val_days, retrain_every_days=cfg.retrain_every_days,
-                min_publish_prob=cfg.min_publish_prob))
+                min_publish_prob=cfg.min_publish_prob),
+                store=StateStore(resolve_path(cfg.state_dir)) if cfg.state_dir else None)
         except (RuntimeError, OSError, ValueError) as e:  # includes the checkpoint loader's own errors
             raise ConfigError(f"predictor checkpoint {cfg.checkpoint!r}: {e}") from None
 
@@ -72,7 +76,7 @@ class PredictorService(Service):
         self._latest: tuple[Prediction, TickPrediction] | None = None
         self._pool: ProcessPoolExecutor | None = None
         self._out = self.bus.publisher(keys.prediction(self.home), Prediction)
-        if cfg.train_folder:
+        if cfg.train_folder and self.logic.model is None:  # not when a restart restored the fitted model
             self._start_training(self._offline_job())
         self.bus.subscribe(keys.scene_graph(self.home, cfg.scene_graph_source), SceneGraph, self.on_graph)
         self.bus.subscribe(keys.activity_label(self.home), ActivityObservation, self.on_label)
@@ -136,17 +140,21 @@ class PredictorService(Service):
                 self._start_training(job)
             for older in sorted(k for k in self._pending if k < at):  # a later tick came: no more waiting
                 self._label_timeout(older)
-            day, tick = at
-            if not self.logic.can_predict(tick) or at in self._done:
-                return
-            log_ = self.logic.log
-            if tick == 0 or (log_ is not None and log_.label_seen[tick - 1]):
-                self._predict(at, arrived)
-            elif at not in self._pending:  # wait a moment for the label of tick-1
-                timer = threading.Timer(self.config.label_wait_s, self._label_timeout, args=(at,))
-                timer.daemon = True
-                self._pending[at] = (arrived, timer)
-                timer.start()
+            self._predict_or_wait(at, arrived)
+            self.logic.persist()  # after publishing: off the latency path
+
+    def _predict_or_wait(self, at: tuple[int, int], arrived: float) -> None:
+        day, tick = at
+        if not self.logic.can_predict(tick) or at in self._done:
+            return
+        log_ = self.logic.log
+        if tick == 0 or (log_ is not None and log_.label_seen[tick - 1]):
+            self._predict(at, arrived)
+        elif at not in self._pending:  # wait a moment for the label of tick-1
+            timer = threading.Timer(self.config.label_wait_s, self._label_timeout, args=(at,))
+            timer.daemon = True
+            self._pending[at] = (arrived, timer)
+            timer.start()
 
     def on_label(self, key: str, msg: ActivityObservation) -> None:
         arrived = time.perf_counter()

@@ -98,3 +98,39 @@ def test_queryable_says_why_before_any_model(zenoh_router, hearth_process):
             assert "observing (0/2 days observed)" in str(e)
         else:
             raise AssertionError("a prediction before any model")
+
+
+def test_killed_predictor_rejoins_from_its_state(zenoh_router, hearth_process, tmp_path):
+    h = load_household(HOMER_A)
+    day = load_days(HOMER_A, h, names=["062"])[0]
+    home, ep = "restart", zenoh_router.endpoint
+    args = ["run", "predictor", "--router", ep, "--home", home, "--scene-graph-source", "sim", "--household",
+            HOMER_A, "--model", "lookup", "--train-folder", HOMER_A, "--train-days", "10",
+            "--state-dir", str(tmp_path)]
+    first = hearth_process(args)
+    first.wait_for("model lookup installed", timeout=60)
+    got: list[int] = []
+    with ZenohBus(home, "sim", router=ep) as bus:
+        bus.subscribe(keys.prediction(home), Prediction, lambda k, m: got.append(m.tick))
+        graphs = bus.publisher(keys.scene_graph(home, "sim"), SceneGraph)
+        labels = bus.publisher(keys.activity_label(home), ActivityObservation)
+
+        def ticks(ks):
+            assert graphs.wait_for_subscribers(20) and labels.wait_for_subscribers(20)
+            time.sleep(0.3)
+            for k in ks:
+                labels.put(ActivityObservation(header=Header(stamp_ns=stamp_of(h, DAY, k - 1)),
+                                               label=h.activities[day.activity[k - 1]], tick=k - 1))
+                graphs.put(graph_msg(h, day.location[k], stamp_of(h, DAY, k)))
+                deadline = time.monotonic() + 5
+                while k not in got and time.monotonic() < deadline:
+                    time.sleep(0.005)
+
+        ticks(range(1, 21))
+        first.kill()  # SIGKILL: nothing is closed or saved on the way out
+        second = hearth_process(args)
+        second.wait_for("predictor ready", timeout=30)
+        ticks(range(21, 41))
+    assert got == list(range(1, 41))
+    assert "restored 0 days, model lookup, day in progress: 40000" in second.output
+    assert "fitting lookup" not in second.output  # no refit after the restart

@@ -180,3 +180,31 @@ def test_late_messages_of_a_finished_day_are_dropped(homer_a):
     logic.observe_graph(1, 0, {})
     logic.observe_graph(2, 0, {})  # day 1 never finished: a new day closes it
     assert [d.name for d in logic.days] == ["000", "001"]
+
+
+def test_a_restart_rejoins_with_its_days_model_and_the_day_in_progress(homer_a, tmp_path):
+    from services.predictor.state import StateStore
+
+    h, days = homer_a
+    cfg = PredictorConfig(model="lookup", observe_days=2)
+    first = PredictorLogic(h, cfg, store=StateStore(tmp_path))
+    for i, d in enumerate(days[:2]):
+        first.observe_day(100 + i, d)
+    assert first.fit_now()
+    for k in range(31):
+        first.observe_label(102, k, h.activities[days[2].activity[k]])
+        first.observe_graph(102, k, names_of(h, days[2].location[k]))
+    first.persist()
+    before = first.predict(102, 30)
+
+    again = PredictorLogic(h, cfg, store=StateStore(tmp_path))  # the process was killed and restarted
+    assert [d.name for d in again.days] == ["100", "101"] and again.phase == "assisting"
+    assert again.train_job() is None  # nothing to refit
+    assert again.predict(102, 30) == before
+    again.observe_graph(101, 5, {})  # the finished days stay finished
+    assert again.dropped["late"] == 1
+
+    swapped = PredictorLogic(h, PredictorConfig(model="markov", observe_days=2), store=StateStore(tmp_path))
+    assert swapped.phase == "observing"  # the saved lookup is not the configured model: refit on the saved days
+    job = swapped.train_job()
+    assert job is not None and job.model == "markov" and len(job.train_days) + len(job.val_days) == 2

@@ -1,0 +1,1 @@
+"""executor service: predictions into robot tasks (see README.md)."""

@@ -1,0 +1,1 @@
+"""predictor service: routine prediction per household tick (see README.md)."""
