@@ -200,7 +200,9 @@ def _show(args) -> int:
     for m in _selected(rec, args, limit=limit):
         n += 1
         head = f"{format_ns(m.publish_time_ns)}  {m.key}  {m.schema_name or '(opaque)'}  #{m.sequence}"
-        if m.message is None:
+        if m.decode_error:
+            body = f"<{len(m.data)} bytes that do not decode: {m.decode_error}>"
+        elif m.message is None:
             body = f"<{len(m.data)} bytes, no schema>"
         elif args.full:
             print(head)

@@ -59,6 +59,8 @@ def _short_float32(v: float) -> float:
 def as_dict(m: RecordedMessage) -> dict[str, Any]:
     """One message as a JSON-able dict: where/when it was recorded plus its decoded fields."""
     body = to_plain(m.message) if m.message is not None else {"raw_hex": m.data.hex()}
+    if m.decode_error:
+        body["decode_error"] = m.decode_error
     return {
         "household_time": format_ns(m.publish_time_ns),
         "household_time_ns": m.publish_time_ns,

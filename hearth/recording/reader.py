@@ -33,8 +33,9 @@ class RecordedMessage:
     publish_time_ns: int  # household stamp from its Header (= log_time when it had none)
     sequence: int
     data: bytes = field(repr=False)
-    message: Any = None  # decoded protobuf message (None if not decoded or opaque)
+    message: Any = None  # decoded protobuf message (None if not decoded, opaque or undecodable)
     file: Path | None = None
+    decode_error: str = ""  # why the payload did not decode against its schema, if it did not
 
 
 class _Decoders:
@@ -175,6 +176,14 @@ class Recording:
                 if limit is not None and n >= limit:
                     return
                 n += 1
+                decoded, error = None, ""
+                if decode:
+                    try:
+                        decoded = decoders.decode(schema, channel, msg.data)
+                    except McapError:
+                        raise  # no decoder for this encoding at all
+                    except Exception as exc:  # noqa: BLE001 - a bad payload is shown, not fatal
+                        error = f"{type(exc).__name__}: {exc}"
                 yield RecordedMessage(
                     key=channel.topic,
                     schema_name=schema.name if schema else channel.metadata.get("schema_name", ""),
@@ -182,8 +191,9 @@ class Recording:
                     publish_time_ns=msg.publish_time,
                     sequence=msg.sequence,
                     data=msg.data,
-                    message=decoders.decode(schema, channel, msg.data) if decode else None,
+                    message=decoded,
                     file=path,
+                    decode_error=error,
                 )
 
     def metadata(self) -> Iterator[tuple[Path, str, dict[str, str]]]:

@@ -125,8 +125,9 @@ def test_well_known_types_and_unknown_schemas(tmp_path):
     assert got["hearth/h1/x/ts"].publish_time_ns == 10  # no Header: publish_time = receive time
     blob = got["hearth/h1/x/blob"]
     assert blob.message is None and blob.data == b"\x01\x02\x03" and blob.schema_name == "vendor.v9.NotLoadedHere"
-    (bad,) = Recording(tmp_path / "a.mcap").messages(key="**/label", decode=False)
+    (bad,) = Recording(tmp_path / "a.mcap").messages(key="**/label")
     assert bad.data.startswith(b"\xff\xff") and bad.publish_time_ns == 12  # kept, unstamped
+    assert bad.message is None and "DecodeError" in bad.decode_error  # shown, not fatal
     assert verify(tmp_path / "a.mcap").ok
 
 
