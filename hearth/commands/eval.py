@@ -13,7 +13,8 @@ import sys
 import time
 from pathlib import Path
 
-from hearth.data import DataError, household_folders, load_days, load_household
+from hearth.data import DataError
+from hearth.data.original import data_folders, load_folder
 from hearth.eval import breakdown, export, plots
 from hearth.eval.masking import AVAILABILITIES
 from hearth.eval.protocol import HEADLINE_WINDOW, evaluate, macro, parse_day_range, select_days, summarize
@@ -26,8 +27,10 @@ def build_parser() -> argparse.ArgumentParser:
         prog="hearth eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="example: hearth eval --train ../shared/homer_plus --test ../shared/homer_plus --model lookup "
                "--availability 0 100 --out runs/lookup")
-    p.add_argument("--train", required=True, type=Path, help="data root with householdX/ folders (or one household folder)")
-    p.add_argument("--test", required=True, type=Path, help="data root of the days to score (same layout)")
+    p.add_argument("--train", required=True, type=Path, help="data root with householdX/ folders (or one household "
+                   "folder), compact JSON or the release's format (common_data.json + train/*.pt)")
+    p.add_argument("--test", required=True, type=Path, help="data root of the days to score (same layout; "
+                   "for a release folder its test/ split is scored)")
     p.add_argument("--model", required=True, help="registered model name (persistence, lookup, markov, fremen, …)")
     p.add_argument("--checkpoint", help="load the fitted model instead of training (the model class's load(path)); "
                    "'{household}' in the path is replaced by the household name")
@@ -35,7 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"activity label availability in %% (default 100; the protocol reports {list(AVAILABILITIES)})")
     p.add_argument("--households", help="comma-separated household names (default: all in --test)")
     p.add_argument("--train-days", default="000-059", help="training day names (default 000-059)")
-    p.add_argument("--test-days", default="060-064", help="day names to score (default 060-064, the validation days)")
+    p.add_argument("--test-days", help="day names to score (default: 060-064, the validation days, when --test is "
+                   "the training folder; otherwise every day in --test)")
     p.add_argument("--seed", type=int, default=0, help="seed of the availability masks (default 0)")
     p.add_argument("--folds", type=int, help="cross-validation folds inside the training days (default: the model's, 5)")
     p.add_argument("--consistency", choices=["least_consistent", "most_frequent"], default="least_consistent",
@@ -113,24 +117,31 @@ def main(argv: list[str]) -> int:
         console.print("[red]hearth eval --queries: not yet implemented (issue 5)[/]")
         return 2
     try:
-        train_folders, test_folders = household_folders(args.train), household_folders(args.test)
+        train_folders, test_folders = data_folders(args.train), data_folders(args.test)
         wanted = args.households.split(",") if args.households else sorted(test_folders)
         unknown = [h for h in wanted if h not in test_folders or h not in train_folders]
         if unknown:
             raise DataError(str(args.test), "households", f"{unknown} not in both data roots "
                             f"(train has {sorted(train_folders)}, test has {sorted(test_folders)})")
-        train_names, test_names = parse_day_range(args.train_days), parse_day_range(args.test_days)
-        overlap = sorted(set(train_names) & set(test_names))
-        same = {h for h in wanted if train_folders[h].resolve() == test_folders[h].resolve()}
+        train_names = parse_day_range(args.train_days)
+        same = {h for h in wanted if train_folders[h].resolve() == test_folders[h].resolve()
+                and not (train_folders[h] / "common_data.json").exists()}  # a release folder has train/ and test/
+        default = "060-064" if same else None  # None: every day of the test folder
+        test_names = parse_day_range(args.test_days or default) if (args.test_days or default) else None
+        overlap = sorted(set(train_names) & set(test_names or ()))
         if overlap and same:
             raise ValueError(f"days {overlap[:5]} would be both trained on and scored (households {sorted(same)})")
         data = {}
         for h in wanted:
-            household = load_household(train_folders[h])
-            if load_household(test_folders[h]) != household:
-                raise DataError(str(test_folders[h]), "household.json", "differs from the training household's")
-            train = select_days(load_days(train_folders[h], household, train_names), train_names, str(train_folders[h]))
-            test = select_days(load_days(test_folders[h], household, test_names), test_names, str(test_folders[h]))
+            household, train = load_folder(train_folders[h], train_names, "train")
+            test_household, test = load_folder(test_folders[h], test_names, "test")
+            if test_household != household:
+                raise DataError(str(test_folders[h]), "household", "differs from the training household's")
+            train = select_days(train, train_names, str(train_folders[h]))
+            if test_names is not None:
+                test = select_days(test, test_names, str(test_folders[h]))
+            elif not test:
+                raise DataError(str(test_folders[h]), "days", "no days to score")
             data[h] = (household, train, test)
     except (DataError, ValueError) as e:
         console.print(f"[red]hearth eval: {e}[/]")
@@ -138,7 +149,7 @@ def main(argv: list[str]) -> int:
 
     args.out.mkdir(parents=True, exist_ok=True)
     results = {"model": args.model, "seed": args.seed, "consistency_rule": args.consistency,
-               "train_days": args.train_days, "test_days": args.test_days,
+               "train_days": args.train_days, "test_days": {h: [d.name for d in t] for h, (_, _, t) in data.items()},
                "train": str(args.train), "test": str(args.test), "availability": {}}
     n_days = sum(len(t) for _, _, t in data.values()) * len(args.availability)
     with Progress(console=console, transient=True) as progress:

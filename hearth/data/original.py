@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .homer import _check_day, _read_json
+from .homer import _check_day, _read_json, load_days, load_household
 from .types import UNKNOWN, DataError, Day, Household, Node
 
 KEYS = ("nodes", "edges", "times", "active_edges", "activity")
@@ -158,3 +158,35 @@ def convert(folder: str | Path, out: str | Path, split: str = "train") -> Path:
     for d in days:
         (out / f"day_{d.name}.json").write_text(json.dumps(day_to_dict(d, household)))
     return out
+
+
+def data_folders(root: str | Path) -> dict[str, Path]:
+    """{household name: folder} for a data root of compact (household.json) or release
+    (common_data.json) household folders, or for one such folder."""
+    root = Path(root)
+
+    def kind(p: Path) -> bool:
+        return (p / "household.json").exists() or (p / "common_data.json").exists()
+
+    if kind(root):
+        folders = [root]
+    elif root.is_dir():
+        folders = [p for p in sorted(root.iterdir()) if kind(p)]
+    else:
+        raise DataError(str(root), "folder", "not found")
+    if not folders:
+        raise DataError(str(root), "folder", "no household.json / common_data.json here nor in any sub-folder")
+    out = {}
+    for p in folders:
+        name = load_household(p).name if (p / "household.json").exists() else _household_name(p)
+        out[name] = p
+    return out
+
+
+def load_folder(folder: str | Path, names=None, split: str = "train") -> tuple[Household, list[Day]]:
+    """(household, days) of a compact folder, or of a release folder's `split` (train / test)."""
+    folder = Path(folder)
+    if (folder / "household.json").exists():
+        household = load_household(folder)
+        return household, load_days(folder, household, names)
+    return load_original(folder, split, names)

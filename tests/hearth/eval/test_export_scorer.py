@@ -119,3 +119,21 @@ def test_query_rate_from_export(run, tmp_path):
 
     assert export.query_rate(_rewrite(tmp_path, path, ask_twice)) == {"B": pytest.approx(2 / 204)}
     assert export.query_rate(path) == {"B": 0.0}
+
+
+def test_eval_reads_release_format_folders(tmp_path):
+    """Train on compact days, score the release-format sample day (its train/000.pt is day 000)."""
+    import shutil
+
+    release = tmp_path / "release" / "householdC"
+    (release / "test").mkdir(parents=True)
+    shutil.copy(ROOT / "original_format" / "householdC" / "common_data.json", release)
+    shutil.copy(ROOT / "original_format" / "householdC" / "train" / "000.pt", release / "test" / "000.pt")
+    out = tmp_path / "run"
+    rc = eval_cmd.main(["--train", str(ROOT), "--test", str(tmp_path / "release"), "--model", "markov",
+                        "--train-days", "001-010", "--folds", "2", "--out", str(out)])
+    assert rc == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["test_days"] == {"C": ["000"]}
+    summary = score_cmd.recount(out / "predictions.jsonl", ROOT)  # the same day in compact form
+    assert summary["households"]["C"]["counts"] == results["availability"]["100"]["households"]["C"]["counts"]
