@@ -164,6 +164,26 @@ class ExecutorLogic:
         self.now = 0
         self.graph_at: int | None = None  # minute of the latest scene graph
 
+    # -- saving and restoring (a restarted executor keeps its deliveries and tasks in flight) ------
+    _STATE = ("loc", "activity", "resident_moved", "wants", "forecast", "deliveries", "tasks", "retries",
+              "cooldown_until", "last_wanted", "abandoned", "undone", "now", "graph_at")
+    _COUNTS = ("usage_counts", "place_counts")
+
+    def state(self) -> dict:
+        """Everything a restart needs, as plain containers (picklable)."""
+        out = {k: getattr(self, k) for k in self._STATE}
+        out["usage_counts"] = {a: dict(c) for a, c in self.usage_counts.items()}
+        out["place_counts"] = {o: dict(c) for o, c in self.place_counts.items()}
+        return out
+
+    def restore(self, state: dict) -> None:
+        for k in self._STATE:
+            setattr(self, k, state[k])
+        for a, counts in state["usage_counts"].items():
+            self.usage_counts[a].update(counts)
+        for o, counts in state["place_counts"].items():
+            self.place_counts[o].update(counts)
+
     # -- what the resident is doing --------------------------------------------------------------
     def _ticks(self, n: int) -> int:
         return n * self.config.dt_minutes

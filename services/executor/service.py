@@ -5,14 +5,17 @@ Thin wiring over services/executor/logic.py (see README.md for the contract).
 
 from __future__ import annotations
 
+import os
+import pickle
 import threading
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 from hearth.bus import keys
 from hearth.msgs import (ActivityObservation, Clock, Prediction, RobotTask, SceneGraph, TaskAction, TaskState,
                          TaskStatus)
-from hearth.runtime import ConfigError, Service, ServiceConfig, option
+from hearth.runtime import ConfigError, Service, ServiceConfig, option, resolve_path
 from services.executor import logic as L
 
 NS_PER_MIN = 60_000_000_000
@@ -42,6 +45,8 @@ class ExecutorServiceConfig(ServiceConfig):
     dt_minutes: int = option(10, "household tick in minutes")
     scene_graph_source: str = option("mapping", "service whose hearth/<home>/<it>/scene_graph is the home's state")
     clock_source: str = option("sim", "service whose hearth/<home>/<it>/clock advances time (timeouts, returns)")
+    state_dir: str = option("", "folder to keep deliveries, tasks in flight and learnt places in, so a restart "
+                                "rejoins where it left off ('' = keep nothing)")
 
 
 class ExecutorService(Service):
@@ -58,6 +63,15 @@ class ExecutorService(Service):
         # task ids stay unique across restarts: start from the wall clock in microseconds
         self.logic = L.ExecutorLogic(logic_config, first_task_id=time.time_ns() // 1000)
         self._lock = threading.Lock()
+        self._state = Path(resolve_path(config.state_dir)) / "executor.pkl" if config.state_dir else None
+        if self._state is not None and self._state.exists():
+            try:
+                with open(self._state, "rb") as f:
+                    self.logic.restore(pickle.load(f))
+                self.log.info("restored %d deliveries, %d tasks in flight", len(self.logic.deliveries),
+                              len(self.logic.tasks))
+            except Exception as e:  # an unreadable cache starts afresh rather than not at all
+                self.log.warning("%s unreadable (%s): starting afresh", self._state, e)
 
     def start(self) -> None:
         c = self.config
@@ -116,6 +130,17 @@ class ExecutorService(Service):
                 self.counters[f"{o.action}_{o.state}"] += 1
                 self.log.info("%s %s -> %s: %s (%s)", o.action, o.obj, o.dest, o.state, o.reason)
             self._reported = len(self.logic.outcomes)
+            self._save()
+
+    def _save(self) -> None:
+        """Write-and-rename the logic's state (after publishing: off the latency path)."""
+        if self._state is None:
+            return
+        self._state.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self._state.with_name(self._state.name + ".tmp")
+        with open(tmp, "wb") as f:
+            pickle.dump(self.logic.state(), f, protocol=5)
+        os.replace(tmp, self._state)
 
 
 SERVICE = ExecutorService

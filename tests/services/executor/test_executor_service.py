@@ -84,3 +84,35 @@ def test_service_config_covers_every_logic_field():
     cfg = load(ExecutorService.Config, "executor", env={}, flags={"threshold": 0.3, "hysteresis": 0.5})
     with pytest.raises(ConfigError, match="hysteresis"):
         ExecutorService(InMemoryBus(HOME, "executor"), cfg)
+
+
+def test_a_restarted_executor_keeps_its_deliveries_and_tasks(tmp_path):
+    net = InMemoryNetwork()
+    flags = {"home": HOME, "scene_graph_source": "sim", "state_dir": str(tmp_path), "needless_grace_ticks": 1,
+             "cooldown_ticks": 0}
+    cfg = load(ExecutorService.Config, "executor", env={}, flags=flags)
+    home = InMemoryBus(HOME, "sim", net)
+    tasks: list[RobotTask] = []
+    home.subscribe(keys.robot_task(HOME), RobotTask, lambda k, m: tasks.append(m))
+    first = ServiceRunner(ExecutorService, cfg, InMemoryBus(HOME, "executor", net))
+    first.start()
+    for k in range(3):  # the mug lives in the cupboard
+        home.publish(keys.scene_graph(HOME, "sim"), SceneGraph(header=Header(stamp_ns=T0 - (3 - k) * 10 * MIN),
+                                                                relations=[Relation(object="mug", parent="cupboard")]))
+    home.publish(keys.prediction(HOME), prediction(T0))
+    [fetch] = tasks
+    first.stop()  # the executor goes away with the fetch in flight
+    first.bus.close()
+    second = ServiceRunner(ExecutorService, cfg, InMemoryBus(HOME, "executor", net))
+    second.start()
+    try:
+        home.publish(keys.task_status(HOME), TaskStatus(header=Header(stamp_ns=T0 + MIN), task_id=fetch.task_id,
+                                                        state=TaskState.TASK_STATE_DONE))
+        assert second.health().counters["fetch_done"] == 1  # it knew the task
+        home.publish(keys.scene_graph(HOME, "sim"), SceneGraph(header=Header(stamp_ns=T0 + 30 * MIN), relations=[
+            Relation(object="mug", parent="table")]))
+        home.publish(keys.prediction(HOME), Prediction(header=Header(stamp_ns=T0 + 30 * MIN), tick=15))
+        back = tasks[-1]
+        assert back.action == TaskAction.TASK_ACTION_RETURN and back.destination == "cupboard"
+    finally:
+        second.stop()
