@@ -5,6 +5,7 @@
     hearth audit export FILE --key '**/prediction' --format csv --out predictions.csv
     hearth audit verify FILE
     hearth audit recover FILE --out FILE.recovered.mcap
+    hearth audit plot FILE --out timeline.png
     hearth audit replay FILE --router tcp/127.0.0.1:7447 --speed 10 --key 'hearth/*/activity/**'
 
 FILE may be one file, several, or a directory (its .mcap files in order); `--session` adds the
@@ -100,6 +101,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, metavar="F", help="the new file (must differ from FILE)")
     s.add_argument("--force", action="store_true", help="overwrite --out if it exists")
 
+    s = add("plot", "a timeline PNG: one row per channel, a tick per message",
+            "Draw what the recording holds over time: one row per channel (key), a tick per message,\n"
+            "over household time (Header stamps; unstamped messages are left out and counted) or\n"
+            "receive time (--clock received).")
+    _add_files(s)
+    s.add_argument("--key", action="append", metavar="GLOB", help="only channels matching this (repeatable)")
+    s.add_argument("--exclude", action="append", default=[], metavar="GLOB", help="leave these channels out")
+    s.add_argument("--clock", choices=["household", "received"], default="household", help="x axis (default: %(default)s)")
+    s.add_argument("--out", required=True, metavar="PNG", help="image file to write")
+
     s = add("replay", "publish a recording back onto a bus, at speed N",
             "Publish recorded messages onto a Zenoh router with their original keys, payloads and schemas,\n"
             "keeping the recorded gaps divided by --speed, so a service can be re-run on a past session.\n"
@@ -165,7 +176,8 @@ def _info(args) -> int:
     s = summarize(rec, key=args.key)
     con = Console(width=None if sys.stdout.isatty() else 200, soft_wrap=True)
     for f in s.files:
-        state = "[red]truncated (run `hearth audit recover`)[/red]" if f in s.truncated else "complete"
+        state = ("[red]truncated: no footer (still being written, or its writer was killed: "
+                 "`hearth audit recover`)[/red]" if f in s.truncated else "complete")
         con.print(f"{f}  {f.stat().st_size:,} bytes  {state}")
     for sess in s.sessions:
         con.print(f"session {sess.id}: home {sess.home}, started {format_ns(sess.started_ns)} UTC, "
@@ -290,7 +302,17 @@ def _replay(args) -> int:
     return 0
 
 
-ACTIONS = {"info": _info, "show": _show, "export": _export, "verify": _verify, "recover": _recover,
+def _plot(args) -> int:
+    from hearth.recording.plot import timeline
+    from hearth.recording.reader import Recording
+
+    r = timeline(Recording(_files(args)), args.out, key=args.key, exclude=args.exclude or None, clock=args.clock)
+    note = f" ({r['skipped']} without a household stamp left out)" if r["skipped"] else ""
+    print(f"wrote {args.out}: {r['messages']} messages on {r['channels']} channels{note}")
+    return 0
+
+
+ACTIONS = {"info": _info, "show": _show, "export": _export, "verify": _verify, "recover": _recover, "plot": _plot,
            "replay": _replay}
 
 

@@ -162,3 +162,13 @@ def test_summary_counts_messages_missing_from_the_seq_sequence(tmp_path, capsys)
     assert s.messages == 6 and s.missing == 2
     assert audit.main(["info", str(tmp_path / "gaps.mcap")]) == 0
     assert "missing: 2 messages" in capsys.readouterr().out
+
+
+def test_audit_plot_draws_a_timeline(session, tmp_path, capsys):
+    w, written = session
+    out = tmp_path / "timeline.png"
+    assert audit.main(["plot", str(w.files[0]), "--out", str(out), "--exclude", "**/clock"]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "100 messages on 2 channels" in capsys.readouterr().out
+    assert audit.main(["plot", str(w.files[0]), "--out", str(out), "--key", "hearth/nobody/**"]) == 2
+    assert "no messages to plot" in capsys.readouterr().err
