@@ -101,7 +101,7 @@ class McapFileWriter:
         self._mcap.start(profile=profile, library=LIBRARY)
         self._schemas: dict[str, int] = {}  # full name -> schema id (0 = opaque)
         self._channels: dict[tuple[str, str], int] = {}  # (key, full name) -> channel id
-        self._last_flush = time.monotonic()
+        self._pending_since = 0.0  # monotonic time the oldest message of the open chunk came
         self._pending = 0  # messages in the chunk being filled
         self._flushed_pos = self._stream.tell()  # file size after the last finished chunk
         self.messages = 0
@@ -162,11 +162,13 @@ class McapFileWriter:
             publish_time_ns = log_time
         self._mcap.add_message(channel, log_time, data, publish_time_ns, sequence & 0xFFFFFFFF)
         self.messages += 1
+        if not self._pending:
+            self._pending_since = time.monotonic()
         self._pending += 1
         if self._stream.tell() != self._flushed_pos:
             self._chunk_done()  # the mcap writer closed a full chunk by itself
-        elif self.config.flush_interval_s and time.monotonic() - self._last_flush > self.config.flush_interval_s:
-            self.flush()
+        else:
+            self.tick()
 
     def write_message(self, key: str, message: Any, **kw) -> None:
         self.write(key, message.SerializeToString(), type(message).DESCRIPTOR.full_name, **kw)
@@ -174,7 +176,6 @@ class McapFileWriter:
     def _chunk_done(self) -> None:
         self._flushed_pos = self._stream.tell()
         self._pending = 0
-        self._last_flush = time.monotonic()
         self._stream.flush()
 
     def flush(self) -> None:
@@ -184,9 +185,10 @@ class McapFileWriter:
         self._chunk_done()
 
     def tick(self) -> None:
-        """Call when idle: flushes a chunk that has waited longer than flush_interval_s."""
+        """Flush the open chunk once its oldest message has waited flush_interval_s (call it when
+        idle too: a quiet stream must not keep its last messages in memory)."""
         if self._pending and self.config.flush_interval_s and (
-            time.monotonic() - self._last_flush > self.config.flush_interval_s
+            time.monotonic() - self._pending_since >= self.config.flush_interval_s
         ):
             self.flush()
 
