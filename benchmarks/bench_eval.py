@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from hearth.data import load_days, load_household
-from hearth.eval.metrics import f1
+from hearth.eval.metrics import NO_MOVE, f1, ground_truth, reference_ticks
 from hearth.eval.protocol import HEADLINE_WINDOW, evaluate, parse_day_range, select_days
 from hearth.eval.tuning import fit_tuned
 
@@ -40,6 +40,13 @@ def main() -> None:
         data[h] = (household, select_days(days, parse_day_range("000-059"), h),
                    select_days(days, parse_day_range("060-064"), h))
     w = HEADLINE_WINDOW - 1
+
+    def moves(household, days):
+        return sum(int((ground_truth(household, d, reference_ticks(d.n_ticks))[:, w] != NO_MOVE).sum()) for d in days)
+
+    sanity = {h: (moves(hh, tr), moves(hh, te)) for h, (hh, tr, te) in data.items()}
+    print("ground-truth relocations at 30 min (train 000-059 / validation 060-064): "
+          + ", ".join(f"{h} {a} / {b}" for h, (a, b) in sanity.items()))
     rows, timing = [], []
     for name in models:
         for p in args.availability:
@@ -59,10 +66,10 @@ def main() -> None:
         t = [x for x in timing if x[0] == name]
         print(f"  {name:12s} tune {np.mean([x[3] for x in t]):6.2f} s   score {np.mean([x[4] for x in t]) * 1000:7.1f} ms")
     if args.write:
-        write_markdown(args.write, rows, timing, args)
+        write_markdown(args.write, rows, timing, args, sanity)
 
 
-def write_markdown(path: Path, rows, timing, args) -> None:
+def write_markdown(path: Path, rows, timing, args, sanity) -> None:
     lines = ["# Baselines on the validation days", "",
              "30-minute F1 (window w = 3) per household and macro, trained on days 000–059, scored on 060–064",
              "(references 1…102, first-destination matching, micro per household). Settings and per-window",
@@ -75,6 +82,9 @@ def write_markdown(path: Path, rows, timing, args) -> None:
              "reference: STOT 0.43, SLaTe-PRO 0.52 (no labels) / 0.57 (labels). persistence is 0 by",
              "construction; markov and fremen do not read activity labels, so their rows do not change with",
              "availability.", "",
+             "Ground-truth relocations at 30 minutes (counting check, cf. EVALUATION.md's 1501 / 1225 / 1266 on",
+             "the 10 held-out days): " + ", ".join(f"{h} {a} on 000–059, {b} on 060–064" for h, (a, b) in sanity.items())
+             + ".", "",
              "| model | availability | A | B | C | macro |", "|---|---:|---:|---:|---:|---:|"]
     for name, p, scores, mean in rows:
         lines.append(f"| {name} | {p:.0f} % | " + " | ".join(f"{scores[h]:.3f}" for h in "ABC") + f" | **{mean:.3f}** |")

@@ -12,7 +12,8 @@ import json
 import sys
 from pathlib import Path
 
-from hearth.data import DataError, household_folders, load_days, load_household
+from hearth.data import DataError
+from hearth.data.original import data_folders, load_folder
 from hearth.eval import breakdown
 from hearth.eval.export import query_rate, score
 from hearth.eval.protocol import macro, parse_day_range, summarize
@@ -35,8 +36,7 @@ def recount(export: Path, data: Path, train: Path | None = None, train_days: str
     for h, (household, C) in score(export, data).items():
         group = None
         if train is not None:
-            folder = household_folders(train)[h]
-            days = load_days(folder, load_household(folder), parse_day_range(train_days))
+            _, days = load_folder(data_folders(train)[h], parse_day_range(train_days), split="train")
             group, _ = breakdown.object_consistency(household, days)
         households[h] = summarize(C, household, group)
     rates = query_rate(export)

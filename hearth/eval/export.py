@@ -15,7 +15,8 @@ from typing import IO, Iterator
 
 import numpy as np
 
-from hearth.data import DataError, Household, household_folders, load_days, load_household
+from hearth.data import DataError, Household
+from hearth.data.original import data_folders, load_folder
 from hearth.model.base import WINDOWS
 
 from .metrics import ground_truth, reference_ticks
@@ -108,16 +109,16 @@ def query_rate(path: str | Path) -> dict[str, float]:
 def score(path: str | Path, data: str | Path) -> dict[str, tuple[Household, np.ndarray]]:
     """Recount an export file: {household: (household, C[A, W, M, 3])} over every day it covers.
 
-    Every reference 1…102 of every day named in the file must have a line.
+    Every reference 1…102 of every day named in the file must have a line. `data` may be compact
+    or release-format (whose test/ split is then read).
     """
     export = read(path)
-    folders = household_folders(data)
+    folders = data_folders(data)
     out = {}
     for h, per_day in export.items():
         if h not in folders:
             raise DataError(str(path), f"household {h}", f"not in data folder {data} (has {sorted(folders)})")
-        household = load_household(folders[h])
-        days = load_days(folders[h], household, names=list(per_day))
+        household, days = load_folder(folders[h], list(per_day), split="test")
         missing = sorted(set(per_day) - {d.name for d in days})
         if missing:
             raise DataError(str(path), f"household {h}", f"days {missing} not in {folders[h]}")

@@ -1,10 +1,8 @@
 """The release-format importer gives the same objects as the compact JSON, and names bad input."""
 
-import json
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
 import torch
 

@@ -137,3 +137,6 @@ def test_eval_reads_release_format_folders(tmp_path):
     assert results["test_days"] == {"C": ["000"]}
     summary = score_cmd.recount(out / "predictions.jsonl", ROOT)  # the same day in compact form
     assert summary["households"]["C"]["counts"] == results["availability"]["100"]["households"]["C"]["counts"]
+    # and the scorer reads the release folder itself just as well
+    again = score_cmd.recount(out / "predictions.jsonl", tmp_path / "release")
+    assert again["households"]["C"]["counts"] == summary["households"]["C"]["counts"]
