@@ -192,6 +192,9 @@ def _info(args) -> int:
     con.print(f"missing: {s.missing} messages absent from their key's Header.seq sequence "
               "(lost before they reached the recorder)" if s.missing else
               "missing: none (every key's Header.seq sequence is complete)")
+    late = [f"{c.key} (from seq {c.first_seq})" for c in s.channels.values() if c.first_seq > 1]
+    if late:
+        con.print(f"started before the recording (earlier messages not recorded): {', '.join(sorted(late))}")
     h0, h1 = s.household_span
     con.print(f"household time: {format_ns(h0)} .. {format_ns(h1)}")
     if s.first_log_ns is not None:

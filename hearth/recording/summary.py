@@ -27,6 +27,7 @@ class ChannelSummary:
     first_household_ns: int | None = None
     last_household_ns: int | None = None
     missing: int = 0  # messages absent from the Header.seq sequence (lost before recording)
+    first_seq: int = 0  # first Header.seq seen (> 1: the publisher started before the recording)
 
     def add(self, publish_ns: int, size: int) -> None:
         self.count += 1
@@ -56,7 +57,6 @@ class RecordingSummary:
         lasts = [c.last_household_ns for c in self.channels.values() if c.last_household_ns is not None]
         return (min(firsts) if firsts else None, max(lasts) if lasts else None)
 
-
     @property
     def missing(self) -> int:
         return sum(c.missing for c in self.channels.values())
@@ -73,6 +73,8 @@ def summarize(recording: Recording, key: str | None = None) -> RecordingSummary:
             ch = out.channels[(m.key, m.schema_name)] = ChannelSummary(m.key, m.schema_name)
         ch.add(m.publish_time_ns, len(m.data))
         ch.missing += seqs.see(m.key, m.sequence)
+        if not ch.first_seq:
+            ch.first_seq = m.sequence
         if out.first_log_ns is None or m.log_time_ns < out.first_log_ns:
             out.first_log_ns = m.log_time_ns
         if out.last_log_ns is None or m.log_time_ns > out.last_log_ns:

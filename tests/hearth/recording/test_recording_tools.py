@@ -158,10 +158,13 @@ def test_summary_counts_messages_missing_from_the_seq_sequence(tmp_path, capsys)
     with McapFileWriter(tmp_path / "gaps.mcap") as w:
         for seq in (1, 2, 5, 6, 1, 2):  # 3 and 4 lost; then the publisher restarted
             w.write_message("hearth/h1/activity/label", ActivityObservation(header=Header(stamp_ns=seq, seq=seq)))
+        for seq in (4, 5):  # this one was publishing before the recording started
+            w.write_message("hearth/h1/sim/clock", ActivityObservation(header=Header(stamp_ns=seq, seq=seq)))
     s = summarize(Recording(tmp_path / "gaps.mcap"))
-    assert s.messages == 6 and s.missing == 2
+    assert s.messages == 8 and s.missing == 2
     assert audit.main(["info", str(tmp_path / "gaps.mcap")]) == 0
-    assert "missing: 2 messages" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "missing: 2 messages" in out and "hearth/h1/sim/clock (from seq 4)" in out
 
 
 def test_audit_plot_draws_a_timeline(session, tmp_path, capsys):
