@@ -11,7 +11,7 @@ scene graph is published:
   in-predictor the predictor's own latency_ns (scene graph arrival → prediction ready)
 
   .venv/bin/python benchmarks/bench_pipeline.py                      # lookup, 20 days of household A
-  .venv/bin/python benchmarks/bench_pipeline.py --model markov --days 060,061
+  .venv/bin/python benchmarks/bench_pipeline.py --model markov --days 060,061 --plot latency.png
 Target (issue 8): task ≤ 50 ms p99.
 """
 
@@ -153,10 +153,35 @@ def measure(h, days, ep: str, args) -> int:
     print(line("task, any", any_ms) + "   (incl. tasks sent on the scene graph itself, e.g. returns)")
     print(line("in-predictor", list(home.pred_latency.values())))
     print(f"  tasks received: {len(home.tasks)} (the others were sent on task-done statuses)")
+    if args.plot:
+        plot_cdf(args.plot, {"prediction": pred_ms, "task (on a prediction)": task_ms,
+                             "in-predictor (from its arrival there)": list(home.pred_latency.values())}, args)
     p99 = pct(task_ms, 99)
     ok = bool(task_ms) and p99 <= 50.0
     print(f"  target task p99 <= 50 ms: {'met' if ok else 'NOT met'} ({p99:.2f} ms)")
     return 0 if ok else 1
+
+
+def plot_cdf(path: str, series: dict[str, list[float]], args) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for name, ms in series.items():
+        if ms:
+            xs = np.sort(ms)
+            ax.plot(xs, np.arange(1, len(xs) + 1) / len(xs), label=f"{name} (n={len(xs)})")
+    ax.axvline(50, color="grey", ls="--", lw=1, label="target p99 50 ms")
+    ax.axhline(0.99, color="grey", ls=":", lw=1)
+    ax.set_xscale("log")
+    ax.set_xlabel("latency from scene graph published (ms)")
+    ax.set_ylabel("fraction of ticks")
+    ax.set_title(f"observation -> prediction -> task, {args.model}, real router on loopback")
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"  plot: {path}")
 
 
 def main(argv=None) -> int:
@@ -171,6 +196,7 @@ def main(argv=None) -> int:
     p.add_argument("--gap", type=float, default=0.005, help="seconds between a tick's label and its graph")
     p.add_argument("--settle", type=float, default=0.03, help="seconds after a tick's prediction before the next")
     p.add_argument("--fit-timeout", type=float, default=600, help="seconds to wait for the predictor's fit")
+    p.add_argument("--plot", default="", help="write a latency CDF (PNG) here")
     return run(p.parse_args(argv))
 
 
