@@ -164,5 +164,5 @@ def approach_point(grid: Grid, layout: Layout, node: int, target_xy, reach: floa
         if reachable is not None and not reachable[grid.cell(x, y)]:
             continue
         if best is None or d < best[0] - 1e-9:
-            best = (d, (round(x, 3), round(y, 3)))
+            best = (d, (float(x), float(y)))
     return None if best is None else best[1]

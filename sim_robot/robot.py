@@ -97,6 +97,7 @@ class Robot:
         self._ids = itertools.count(1)
         self.updates: list[TaskUpdate] = []
         self.odometer = 0.0  # metres driven
+        self.arrivals = 0  # paths driven to their end
 
     # ------------------------------------------------------------------ tasks
     def submit(self, kind: str, obj: str, dest: str | None = None, task_id: str | None = None,
@@ -224,6 +225,8 @@ class Robot:
             budget -= step / self.c.speed
             if step >= d - 1e-9:
                 self.path.pop(0)
+                if not self.path:
+                    self.arrivals += 1  # the sim takes a camera frame on arrival
         self.yaw = (self.yaw + math.pi) % (2 * math.pi) - math.pi
         self.odometer += dist
         return dist, rot, budget

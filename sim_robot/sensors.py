@@ -62,7 +62,7 @@ class Lidar:
         ends = origin + d * c.max_range
         fractions = np.empty(len(d))
         for k in range(0, len(d), 16384):  # pybullet takes at most 16384 rays a call
-            res = self.p.rayTestBatch(starts[k:k + 16384].tolist(), ends[k:k + 16384].tolist(), numThreads=0)
+            res = self.p.rayTestBatch(starts[k:k + 16384].tolist(), ends[k:k + 16384].tolist(), numThreads=1)  # 1 thread: fastest on 2 shared cores, and deterministic
             fractions[k:k + len(res)] = [r[2] if r[0] >= 0 else np.inf for r in res]
         ranges = c.min_range + fractions * (c.max_range - c.min_range)
         hit = np.isfinite(ranges)

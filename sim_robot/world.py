@@ -26,6 +26,7 @@ HELD = -1  # scene_graph() parent of an object in the robot's gripper
 NO_SUPPORT = -2  # scene_graph() parent of an object resting on nothing known
 PHYSICS_HZ = 120
 SETTLE_S = 2.5  # physics keeps stepping this long after something was woken (then all sleeps)
+COMPOUND_MAX = 12  # boxes per compound body (pybullet 3.2.7 segfaults on visual arrays above ~16)
 SUPPORT_TOL = 0.04  # an object rests on a surface if its bottom is within this of the surface
 
 
@@ -75,13 +76,25 @@ class World:
     def _build_static(self) -> None:
         lay = self.layout
         self.floor = self._box_body(Box(0, 0, lay.width, lay.depth, -0.02, 0.0), (0.8, 0.8, 0.78, 1))
-        for w in lay.walls:
-            self._box_body(w, (0.95, 0.94, 0.9, 1))
-        for piece in lay.pieces.values():
-            rgba = (*piece.spec.color, 1.0)
-            for b in piece.boxes:
-                body = self._box_body(b, rgba, node=piece.node)
-                self.p.changeDynamics(body, -1, lateralFriction=1.0)
+        for k in range(0, len(lay.walls), COMPOUND_MAX):
+            self._compound_body(list(lay.walls[k:k + COMPOUND_MAX]), (0.95, 0.94, 0.9, 1))
+        for piece in lay.pieces.values():  # one body per piece (its panels as one compound shape)
+            body = self._compound_body(piece.boxes, (*piece.spec.color, 1.0))
+            self.body_node[body] = piece.node
+            self.p.changeDynamics(body, -1, lateralFriction=1.0)
+
+    def _compound_body(self, boxes: list[Box], rgba) -> int:
+        assert len(boxes) <= COMPOUND_MAX, "pybullet crashes on larger visual shape arrays"
+        if len(boxes) == 1:
+            return self._box_body(boxes[0], rgba)
+        cx, cy, cz = boxes[0].center
+        n = len(boxes)
+        halves = [list(b.half) for b in boxes]
+        offsets = [[b.center[0] - cx, b.center[1] - cy, b.center[2] - cz] for b in boxes]
+        col = self.p.createCollisionShapeArray([pb.GEOM_BOX] * n, halfExtents=halves, collisionFramePositions=offsets)
+        vis = self.p.createVisualShapeArray([pb.GEOM_BOX] * n, halfExtents=halves, visualFramePositions=offsets,
+                                            rgbaColors=[list(rgba)] * n)
+        return self.p.createMultiBody(0.0, col, vis, basePosition=[cx, cy, cz])
 
     def _build_objects(self) -> None:
         colors = object_colors(len(self.h.movable))
