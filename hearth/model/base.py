@@ -36,7 +36,17 @@ class Relocations:
 
 
 class Predictor(ABC):
-    """Learns from training days; predicts relocations for every reference of a day."""
+    """Learns from training days; predicts relocations for every reference of a day.
+
+    Optional class attributes / methods the evaluator (hearth.eval) uses when present:
+    - `search_space: dict[str, list]`: constructor settings that hearth.eval.tuning chooses by
+      cross-validation inside the training days (with the per-window thresholds);
+    - `cv_folds: int`: folds for that (default 5; 1 = one hold-out split of the last 6 training
+      days, fitted once, for models too slow to fit five times);
+    - `smoke_config: dict`: small settings for the generic no-future-leak test;
+    - `load(path) -> Predictor` (classmethod): used by `hearth eval --checkpoint`; the loaded
+      predictor keeps its own thresholds.
+    """
 
     name: ClassVar[str]
 
