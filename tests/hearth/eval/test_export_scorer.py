@@ -140,3 +140,32 @@ def test_eval_reads_release_format_folders(tmp_path):
     # and the scorer reads the release folder itself just as well
     again = score_cmd.recount(out / "predictions.jsonl", tmp_path / "release")
     assert again["households"]["C"]["counts"] == summary["households"]["C"]["counts"]
+
+
+def test_eval_loads_checkpoints_per_household(tmp_path):
+    from hearth.model.base import Predictor, register
+    from hearth.model.baselines.lookup import Lookup
+
+    @register
+    class _Saved(Lookup):
+        """A lookup table 'trained elsewhere': load() fits it on the days its checkpoint names."""
+
+        name = "_saved_lookup"
+
+        @classmethod
+        def load(cls, path):
+            spec = json.loads(Path(path).read_text())
+            h = load_household(ROOT / f"household{spec['household']}")
+            model = cls(k=2)
+            model.fit(h, load_days(ROOT / f"household{spec['household']}", h, spec["days"]), [])
+            model.thresholds = np.array(spec["thresholds"])
+            return model
+
+    assert issubclass(_Saved, Predictor)
+    (tmp_path / "C.json").write_text(json.dumps({"household": "C", "days": ["000", "001"], "thresholds": [0.5] * 6}))
+    out = tmp_path / "run"
+    rc = eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "_saved_lookup", "--households", "C",
+                        "--checkpoint", str(tmp_path / "{household}.json"), "--test-days", "060", "--out", str(out)])
+    assert rc == 0
+    c = json.loads((out / "results.json").read_text())["availability"]["100"]["households"]["C"]
+    assert c["thresholds"] == [0.5] * 6 and c["checkpoint"].endswith("{household}.json") and "cv_f1" not in c
