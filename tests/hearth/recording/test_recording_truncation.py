@@ -10,7 +10,7 @@ import sys
 import textwrap
 
 import pytest
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader, make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from hearth.recording import Recording, WriterConfig, recover, verify
@@ -61,6 +61,15 @@ def test_cut_file_is_reported_read_and_recovered_up_to_its_last_whole_chunk(make
         with open(cut, "rb") as f:
             list(make_reader(f).iter_messages())
     assert len(list(Recording(cut).messages())) == expected  # ours reads what is whole
+
+    stock = 0  # what the stock streaming reader gets out before it hits the cut (FACTS' recipe)
+    with open(cut, "rb") as f:
+        try:
+            for _ in NonSeekingReader(f).iter_messages(log_time_order=False):
+                stock += 1
+        except Exception:
+            pass
+    assert stock == expected
 
     out = tmp_path / "recovered.mcap"
     r = recover(cut, out)
