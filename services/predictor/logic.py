@@ -259,7 +259,7 @@ class PredictorLogic:
         self._days_at_fit = 0
         self._last_finished = -1  # day number of the last finished day; its late messages are dropped
         self._training = False
-        self.dropped: dict[str, int] = {"unknown_node": 0, "unknown_label": 0, "off_grid": 0, "late": 0}
+        self.dropped: dict[str, int] = {"unknown_node": 0, "unknown_label": 0, "bad_tick": 0, "late": 0}
         self.store = None  # set after restoring, so that restoring does not write back what it read
         if self.config.checkpoint:
             self.install(load_checkpoint(self.config.model, self.config.checkpoint, self.config.model_options))
@@ -296,8 +296,11 @@ class PredictorLogic:
     def phase(self) -> str:
         return "assisting" if self.model else ("training" if self._training else "observing")
 
-    def _log_for(self, day: int) -> DayLog | None:
+    def _log_for(self, day: int, tick: int) -> DayLog | None:
         """The log of `day`, finishing the current one if a later day begins; None for a past day."""
+        if not 0 <= tick < self.household.n_ticks:
+            self.dropped["bad_tick"] += 1
+            return None
         if day <= self._last_finished or (self.log is not None and day < self.log.day):
             self.dropped["late"] += 1
             return None
@@ -321,7 +324,7 @@ class PredictorLogic:
 
     def observe_graph(self, day: int, tick: int, parents: Mapping[str, str]) -> None:
         """A scene graph {node name: parent name} at a tick; unknown names are counted and dropped."""
-        log_ = self._log_for(day)
+        log_ = self._log_for(day, tick)
         if log_ is None:
             return
         index, ids = self.household.node_index, {}
@@ -336,7 +339,7 @@ class PredictorLogic:
 
     def observe_label(self, day: int, tick: int, label: str) -> None:
         """The activity label of the interval starting at `tick`; out-of-vocabulary reads `unknown`."""
-        log_ = self._log_for(day)
+        log_ = self._log_for(day, tick)
         if log_ is None:
             return
         if label not in self.household.activity_index:

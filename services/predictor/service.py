@@ -135,6 +135,7 @@ class PredictorService(Service):
         with self._lock:
             self.logic.observe_graph(*at, {r.object: r.parent for r in msg.relations})
             self.counters["graphs"] += 1
+            self._sync_dropped()
             job = self.logic.train_job()
             if job is not None:
                 self._start_training(job)
@@ -162,10 +163,16 @@ class PredictorService(Service):
         with self._lock:
             self.logic.observe_label(day, int(msg.tick), msg.label)
             self.counters["labels"] += 1
+            self._sync_dropped()
             waiting = self._pending.pop((day, int(msg.tick) + 1), None)
             if waiting is not None:
                 waiting[1].cancel()
                 self._predict((day, int(msg.tick) + 1), arrived)
+
+    def _sync_dropped(self) -> None:
+        for why, n in self.logic.dropped.items():
+            if n:
+                self.counters[f"dropped_{why}"] = n
 
     def _day_of(self, stamp_ns: int) -> int:
         """The household day a stamp belongs to: the night up to start_minute closes the day before."""

@@ -111,7 +111,9 @@ def test_graphs_are_mapped_by_name_unknowns_dropped_gaps_carried(homer_a):
     others = np.arange(h.n_nodes) != bowl
     assert np.array_equal(part.location[0, others], prior[others])  # not seen: from the prior
     assert part.activity[0] == h.activity_index[UNKNOWN]
-    assert logic.dropped["unknown_node"] == 2 and logic.dropped["unknown_label"] == 1
+    logic.observe_label(0, h.n_ticks, "sleep")  # no such tick
+    logic.observe_label(0, -1, "sleep")
+    assert logic.dropped == {"unknown_node": 2, "unknown_label": 1, "bad_tick": 2, "late": 0}
 
 
 def test_observation_then_fit_then_prediction_every_tick(homer_a):
