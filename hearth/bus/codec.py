@@ -42,6 +42,7 @@ class BusStats:
         self.published = 0
         self.bad_messages = 0
         self.handler_errors = 0
+        self.missed = 0  # samples a recovering subscriber knows it lost (publisher cache too small)
         self.bad_by_key: Counter[str] = Counter()
 
     def add(self, field: str, n: int = 1) -> None:
@@ -57,7 +58,8 @@ class BusStats:
     def snapshot(self) -> dict[str, int]:
         with self._lock:
             return {"received": self.received, "published": self.published,
-                    "bad_messages": self.bad_messages, "handler_errors": self.handler_errors}
+                    "bad_messages": self.bad_messages, "handler_errors": self.handler_errors,
+                    "missed": self.missed}
 
 
 def decode(payload: bytes, msg_type: type[M], *, key: str, schema: str | None,

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Callable
 
 import zenoh
+import zenoh.ext
 
 from hearth.bus.base import BusBase, BusError, RawReply, Sample
 from hearth.bus.codec import schema_from_encoding
@@ -94,14 +95,35 @@ class _Declared:
             entity.undeclare()
 
 
+class _RecoveringSubscriber(_Declared):
+    def __init__(self, sub, listener):
+        super().__init__(sub)
+        self._listener = listener  # kept: an undeclared listener reports nothing
+
+    def close(self) -> None:
+        listener, self._listener = self._listener, None
+        if listener is not None:
+            listener.undeclare()
+        super().close()
+
+
 class _Publisher(_Declared):
     def put(self, payload: bytes) -> None:
         if self._entity is None:
             raise BusError("publisher is closed")
         self._entity.put(payload)
 
+    def __init__(self, entity, matcher=None):
+        super().__init__(entity)
+        self._matcher = matcher or entity  # an advanced publisher reports no matching status itself
+
     def matched(self) -> bool:
-        return self._entity is not None and bool(self._entity.matching_status.matching)
+        return self._entity is not None and bool(self._matcher.matching_status.matching)
+
+    def close(self) -> None:
+        if self._matcher is not self._entity and self._entity is not None:
+            self._matcher.undeclare()
+        super().close()
 
 
 class ZenohBus(BusBase):
@@ -111,8 +133,15 @@ class ZenohBus(BusBase):
     """
 
     def __init__(self, home: str, source: str, *, router: str | list[str] | None = DEFAULT_ROUTER,
-                 config_file: str | Path | None = None, mode: str = "client"):
+                 config_file: str | Path | None = None, mode: str = "client", cache: int = 0,
+                 recover: bool = False):
+        """cache > 0: every publisher is an advanced publisher keeping its last `cache` samples
+        (with heartbeat miss detection), so a recovering subscriber cut off for a while (a hub-cloud
+        link outage) gets what it missed afterwards. recover=True: every subscription is an advanced
+        subscriber that fetches such gaps from the publishers' caches; what it cannot get back
+        (cache too small, publisher gone) is counted in stats.missed and logged, never silent."""
         super().__init__(home, source)
+        self.cache, self.recover = int(cache), bool(recover)
         connect = [router] if isinstance(router, str) else router
         conf = load_config(config_file, mode=mode, connect=connect)
         self.endpoints = config_endpoints(conf, "connect")
@@ -147,14 +176,32 @@ class ZenohBus(BusBase):
 
     def _raw_publisher(self, key, schema, lossless):
         cc = zenoh.CongestionControl.BLOCK if lossless else zenoh.CongestionControl.DROP
-        return _Publisher(self._session.declare_publisher(
-            key, encoding=zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(schema), congestion_control=cc))
+        encoding = zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(schema)
+        if self.cache > 0:
+            return _Publisher(zenoh.ext.declare_advanced_publisher(
+                self._session, key, encoding=encoding, congestion_control=cc,
+                cache=zenoh.ext.CacheConfig(self.cache),
+                sample_miss_detection=zenoh.ext.MissDetectionConfig(heartbeat=0.5),
+                publisher_detection=True), matcher=self._session.declare_publisher(key))
+        return _Publisher(self._session.declare_publisher(key, encoding=encoding, congestion_control=cc))
 
     def _raw_subscribe(self, key_expr, callback):
         def on_sample(s: zenoh.Sample) -> None:
             callback(Sample(str(s.key_expr), s.payload.to_bytes(), _schema(s.encoding)))
 
-        return _Declared(self._session.declare_subscriber(key_expr, self._handler(on_sample)))
+        if not self.recover:
+            return _Declared(self._session.declare_subscriber(key_expr, self._handler(on_sample)))
+        sub = zenoh.ext.declare_advanced_subscriber(
+            self._session, key_expr, self._handler(on_sample),
+            recovery=zenoh.ext.RecoveryConfig(heartbeat=True), subscriber_detection=True)
+
+        def on_miss(miss) -> None:
+            self.stats.add("missed", miss.nb)
+            log.warning("lost %d message(s) on %s from %s: not in the publisher's cache any more",
+                        miss.nb, key_expr, miss.source)
+
+        listener = sub.sample_miss_listener(self._handler(on_miss))
+        return _RecoveringSubscriber(sub, listener)
 
     def _raw_queryable(self, key, callback):
         def on_query(q: zenoh.Query) -> None:
