@@ -46,6 +46,10 @@ class ServiceConfig:
                                "zenoh client json5 (its connect endpoints are replaced by --router)")
     health_period_s: float = option(1.0, "seconds between ServiceHealth messages")
     log_level: str = option("INFO", "DEBUG, INFO, WARNING or ERROR")
+    publish_cache: int = option(0, "keep the last N messages per published key for subscribers that "
+                                   "recover gaps (a cloud link outage); 0 = plain publishers")
+    recover: bool = option(False, "subscriptions recover what a link outage made them miss from the "
+                                  "publishers' caches; the rest is counted (health counter bus_missed)")
 
 
 SHARED_FIELDS = tuple(f.name for f in dataclasses.fields(ServiceConfig))

@@ -98,7 +98,8 @@ class ServiceRunner:
             header=Header(stamp_ns=time.time_ns(), source=self.name, home_id=self.config.home),
             service=self.name, status=status, uptime_s=time.monotonic() - self._started, pid=os.getpid(),
             received=stats["received"], published=stats["published"], bad_messages=stats["bad_messages"],
-            handler_errors=stats["handler_errors"], counters=dict(self.service.counters),
+            handler_errors=stats["handler_errors"],
+            counters={**self.service.counters, **({"bus_missed": stats["missed"]} if stats["missed"] else {})},
             detail=self.service.detail())
 
     def publish_health(self, status: int | None = None) -> ServiceHealth:
@@ -132,7 +133,8 @@ def run_service(service_cls: type[Service], config: ServiceConfig, *, bus: Bus |
     if bus is None:
         from hearth.bus import ZenohBus
         bus = ZenohBus(config.home, service_cls.name, router=config.router,
-                       config_file=resolve_path(config.zenoh_config))
+                       config_file=resolve_path(config.zenoh_config), cache=config.publish_cache,
+                       recover=config.recover)
     with bus:
         runner = ServiceRunner(service_cls, config, bus)
         runner.start()
