@@ -8,3 +8,4 @@ from .base import WINDOWS, Predictor, Relocations, build, names, register
 __all__ = ["WINDOWS", "Predictor", "Relocations", "build", "names", "register"]
 
 from . import baselines  # noqa: E402,F401  (registers persistence, lookup, markov, fremen)
+from . import neural  # noqa: E402,F401  (registers stot, slatepro)

@@ -1,0 +1,104 @@
+"""`hearth train`: train a neural routine model (slatepro, stot) for one household, write a checkpoint.
+
+Trains on the training days (default 000–059) minus a hold-out of their last days (default 6), which
+alone serves early stopping and the per-window decision thresholds; the protocol's validation days
+(060–064) are never read. Activity labels are masked per day and epoch at a random availability
+(0/25/50/75/100 %), so one model serves any availability, unless --availability fixes it.
+Seeded and repeatable. The checkpoint is self-describing (config, vocabulary, schema version,
+thresholds, count priors) and loads without a bus or a data folder:
+
+    hearth eval --train DATA --test DATA --model slatepro --checkpoint OUT/slatepro_{household}.pt
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="hearth train", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="example: hearth train --data ../shared/homer_plus --household A "
+                                       "--model slatepro --out runs/train")
+    p.add_argument("--data", required=True, type=Path, help="data root with householdX/ folders (or one household folder)")
+    p.add_argument("--household", required=True, help="household name, e.g. A")
+    p.add_argument("--model", default="slatepro", choices=["slatepro", "stot"], help="model (default slatepro)")
+    p.add_argument("--availability", type=float, metavar="P",
+                   help="fixed label availability in %% during training (default: drawn per day and epoch)")
+    p.add_argument("--epochs", type=int, help="maximum epochs (default: the training config's)")
+    p.add_argument("--patience", type=int, help="epochs without a better hold-out F1 before stopping")
+    p.add_argument("--seed", type=int, default=0, help="seed of initialisation, masks and order (default 0)")
+    p.add_argument("--train-days", default="000-059", help="training days (default 000-059)")
+    p.add_argument("--holdout", type=int, default=6, help="last N training days held out for early stopping (default 6)")
+    p.add_argument("--config", help="JSON object of model options, e.g. '{\"d_latent\": 16}'")
+    p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    p.add_argument("--max-minutes", type=float, help="wall-clock budget for training (default 9)")
+    p.add_argument("--out", required=True, type=Path, help="output folder: MODEL_HOUSEHOLD.pt and MODEL_HOUSEHOLD.json")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: list[str]) -> int:
+    args = build_parser().parse_args(argv)
+    from rich.console import Console
+
+    from hearth.data import DataError, household_folders, load_days, load_household
+    from hearth.eval.protocol import parse_day_range, select_days
+    from hearth.model.base import build
+
+    console = Console()
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        folders = household_folders(args.data)
+        if args.household not in folders:
+            raise DataError(str(args.data), "household", f"{args.household!r} not found (have {sorted(folders)})")
+        household = load_household(folders[args.household])
+        names = parse_day_range(args.train_days)
+        days = select_days(load_days(folders[args.household], household, names), names, str(folders[args.household]))
+        if not 1 <= args.holdout < len(days):
+            raise ValueError(f"--holdout {args.holdout} must leave training days (have {len(days)})")
+        config = json.loads(args.config) if args.config else {}
+        if not isinstance(config, dict):
+            raise ValueError("--config must be a JSON object")
+    except (DataError, ValueError) as e:
+        console.print(f"[red]hearth train: {e}[/]")
+        return 2
+    train_cfg = {"seed": args.seed, "threads": args.threads}
+    if args.availability is not None:
+        if not 0 <= args.availability <= 100:
+            console.print(f"[red]hearth train: --availability must be in 0…100, got {args.availability}[/]")
+            return 2
+        train_cfg["availability"] = args.availability / 100
+    for key, value in (("epochs", args.epochs), ("patience", args.patience), ("max_minutes", args.max_minutes)):
+        if value is not None:
+            train_cfg[key] = value
+    try:
+        model = build(args.model, config=config, train_config=train_cfg, progress=not args.quiet)
+    except (TypeError, ValueError) as e:
+        console.print(f"[red]hearth train: {e}[/]")
+        return 2
+    train, hold = days[:-args.holdout], days[-args.holdout:]
+    console.print(f"training {args.model} for household {household.name} on {len(train)} days "
+                  f"({train[0].name}–{train[-1].name}), early stopping on {hold[0].name}–{hold[-1].name}")
+    start = time.perf_counter()
+    model.fit(household, train, hold)
+    seconds = time.perf_counter() - start
+    stem = f"{args.model}_{household.name}"
+    path = model.save(args.out / f"{stem}.pt")
+    summary = {"model": args.model, "household": household.name, "seconds": round(seconds, 1),
+               "best_epoch": model.summary["best_epoch"], "holdout_f1": round(model.summary["best_val_f1"], 4),
+               "thresholds": [round(float(t), 4) for t in model.thresholds], "config": model.config.to_dict(),
+               "train_config": model.train_config.to_dict(), "history": model.summary["history"]}
+    (args.out / f"{stem}.json").write_text(json.dumps(summary, indent=1))
+    console.print(f"best epoch {summary['best_epoch']}, hold-out F1@30min {summary['holdout_f1']:.3f}, "
+                  f"{seconds:.0f} s; wrote {path} ({path.stat().st_size / 1024:.0f} KiB) and {stem}.json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

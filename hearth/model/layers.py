@@ -1,0 +1,141 @@
+"""Building blocks shared by STOT and SLaTe-PRO: MLPs, attention blocks, the graph decoder.
+
+Shapes: B batch (ticks × rollouts), N nodes, M movable objects, S candidate slots per object
+(K candidate parents + "elsewhere"), h hidden width.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+
+def mlp(d_in: int, d_hidden: int, d_out: int) -> nn.Sequential:
+    return nn.Sequential(nn.Linear(d_in, d_hidden), nn.GELU(), nn.Linear(d_hidden, d_out))
+
+
+class Block(nn.Module):
+    """Pre-norm transformer block: self-attention (optionally causal), optional cross-attention, MLP."""
+
+    def __init__(self, d: int, heads: int, cross: bool = False):
+        super().__init__()
+        self.ln1, self.attn = nn.LayerNorm(d), nn.MultiheadAttention(d, heads, batch_first=True)
+        self.cross = nn.MultiheadAttention(d, heads, batch_first=True) if cross else None
+        self.ln_c = nn.LayerNorm(d) if cross else None
+        self.ln2, self.mlp = nn.LayerNorm(d), mlp(d, 2 * d, d)
+
+    def forward(self, x: torch.Tensor, context: torch.Tensor | None = None,
+                causal_mask: torch.Tensor | None = None) -> torch.Tensor:
+        h = self.ln1(x)
+        x = x + self.attn(h, h, h, attn_mask=causal_mask, need_weights=False)[0]
+        if self.cross is not None:
+            x = x + self.cross(self.ln_c(x), context, context, need_weights=False)[0]
+        return x + self.mlp(self.ln2(x))
+
+
+def causal_mask(L: int) -> torch.Tensor:
+    """(L, L) bool, True where attention is forbidden (the future)."""
+    return torch.triu(torch.ones(L, L, dtype=torch.bool), diagonal=1)
+
+
+class TimeTokens(nn.Module):
+    """The 14-value time code as 7 context tokens (one per period) for cross-attention."""
+
+    def __init__(self, d: int, periods: int = 7):
+        super().__init__()
+        self.proj = nn.Linear(2, d)
+        self.period = nn.Parameter(torch.randn(periods, d) / math.sqrt(d))
+
+    def forward(self, code: torch.Tensor) -> torch.Tensor:  # (B, 14) -> (B, 7, d)
+        P = code.shape[-1] // 2
+        pairs = torch.stack([code[..., :P], code[..., P:]], dim=-1)  # (B, 7, 2)
+        return self.proj(pairs) + self.period
+
+
+def soft_adjacency(fixed: torch.Tensor, movable: torch.Tensor, cand: torch.Tensor,
+                   state: torch.Tensor) -> torch.Tensor:
+    """(B, N, N) parent matrix: fixed rows copied, movable rows spread over candidate parents.
+
+    fixed (N, N) one-hot rows of the non-movable nodes (zero rows for movable ones);
+    state (B, M, S) distribution over slots; cand (M, S-1) node index or -1. The "elsewhere" slot
+    has no node and adds no edge.
+    """
+    B, M, S = state.shape
+    N = fixed.shape[0]
+    rows = torch.zeros(B, M, N + 1, dtype=state.dtype)
+    idx = torch.where(cand < 0, N, cand).expand(B, M, S - 1)  # padded slots go to a spill column
+    rows = rows.scatter_add(2, idx, state[..., : S - 1])[..., :N]
+    adj = fixed.expand(B, N, N).clone()
+    adj[:, movable] = rows
+    return adj
+
+
+class GraphDecoder(nn.Module):
+    """STOT-style decoder: p(parent of each movable object at the next tick | graph, condition).
+
+    For each candidate edge (m, slot) a pair embedding from both endpoints' identities and
+    the edge's current weight; one round of message passing over the (soft) graph gives every node
+    the embeddings of its parent and its children, so each endpoint's incoming and outgoing edges
+    reach the pair; an importance net gates each candidate edge and a scoring net rates it; masked
+    softmax over each object's slots. Optional extra per-edge inputs (count priors, time since the
+    object last moved) and a learned residual on the priors' log-probabilities.
+    """
+
+    def __init__(self, n_nodes: int, d_cond: int, hidden: int, d_edge_extra: int = 0,
+                 prior_residual: bool = False, n_heads: int = 1):
+        super().__init__()
+        h = hidden
+        self.node = nn.Embedding(n_nodes + 1, h)  # last row: "elsewhere"
+        self.node_ctx = nn.Linear(3 * h, h)  # [self, parent, children] -> context
+        # pair MLP on [ctx(m), ctx(c), edge weight, extras, condition], its first layer split by part
+        # so that per-node and per-batch parts are projected once, not once per edge
+        self.pair_src, self.pair_dst = nn.Linear(h, h), nn.Linear(h, h, bias=False)
+        self.pair_edge = nn.Linear(1 + d_edge_extra, h, bias=False)
+        self.pair_cond = nn.Linear(d_cond, h, bias=False)
+        self.pair_out = nn.Linear(h, h)
+        # edge update on [pair, msg(m), msg(c)], split the same way
+        self.upd_edge, self.upd_src, self.upd_dst = nn.Linear(h, h), nn.Linear(h, h, bias=False), nn.Linear(h, h, bias=False)
+        self.upd_out = nn.Linear(h, h)
+        self.importance = mlp(h, h, 1)
+        self.score = mlp(h, h, n_heads)  # one scoring net output per head (e.g. marginal, first move)
+        self.n_heads = n_heads
+        self.prior_gain = nn.Parameter(torch.ones(n_heads, 2)) if prior_residual else None
+
+    def forward(self, adj: torch.Tensor, state: torch.Tensor, movable: torch.Tensor, cand: torch.Tensor,
+                cond: torch.Tensor, edge_extra: torch.Tensor | None = None,
+                prior_logp: torch.Tensor | None = None) -> torch.Tensor:
+        """adj (B,N,N), state (B,M,S), cond (B,C), edge_extra (B,M,S,E), prior_logp (B,M,S,H,P)
+        (P priors' log-probabilities per head) -> logits (B,H,M,S), H heads."""
+        B, N, _ = adj.shape
+        M, S = state.shape[1:]
+        x = self.node.weight[:N]  # (N, h)
+        parent = adj @ x  # (B, N, h): embedding of each node's parent
+        children = adj.transpose(1, 2) @ x  # (B, N, h): sum over each node's children
+        ctx = self.node_ctx(torch.cat([x.expand(B, N, -1), parent, children], -1))  # (B, N, h)
+        ctx = torch.cat([ctx, self.node.weight[N:].expand(B, 1, -1)], 1)  # (B, N+1, h)
+        c_idx = torch.where(cand < 0, N, cand)
+        c_idx = torch.cat([c_idx, torch.full((M, 1), N, dtype=torch.long)], 1).reshape(-1)  # (M*S,)
+
+        edge = state[..., None] if edge_extra is None else torch.cat([state[..., None], edge_extra], -1)
+        src = self.pair_src(ctx[:, movable])[:, :, None]  # (B, M, 1, h)
+        dst = self.pair_dst(ctx)[:, c_idx].reshape(B, M, S, -1)
+        cnd = self.pair_cond(cond)[:, None, None]
+        e = self.pair_out(F.gelu(src + dst + self.pair_edge(edge) + cnd))  # (B, M, S, h)
+        # message passing: each endpoint's incident edges, through the node contexts
+        msg = self.upd_src(ctx[:, movable])[:, :, None] + self.upd_dst(ctx)[:, c_idx].reshape(B, M, S, -1)
+        e = e + self.upd_out(F.gelu(self.upd_edge(e) + msg))
+        logits = torch.sigmoid(self.importance(e)) * self.score(e)  # (B, M, S, H)
+        if self.prior_gain is not None and prior_logp is not None:
+            logits = logits + (prior_logp * self.prior_gain).sum(-1)
+        pad = torch.cat([cand < 0, torch.zeros(M, 1, dtype=torch.bool)], 1)
+        return logits.permute(0, 3, 1, 2).masked_fill(pad, -1e9)
+
+
+def info_nce(a: torch.Tensor, b: torch.Tensor, temperature: float = 0.1) -> torch.Tensor:
+    """Contrastive loss pulling a[i] to b[i] and away from b[j], j != i (cosine similarity)."""
+    a, b = F.normalize(a, dim=-1), F.normalize(b, dim=-1)
+    logits = a @ b.T / temperature
+    return F.cross_entropy(logits, torch.arange(len(a)))

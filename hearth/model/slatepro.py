@@ -1,0 +1,231 @@
+"""SLaTe-PRO (Patel, Prakash, Chernova, CoRL 2023) as METHOD.md describes it, made small and fast.
+
+Reads top to bottom: config, object encoder, activity encoder/decoder, latent dynamics, graph
+decoder (layers.GraphDecoder), the rollout, the losses. One latent per tick t (t = 0 … T-1):
+z_t encodes the transition G_{t-1} → G_t (G_{-1} = G_0) and the label activity[t-1], the interval
+that has just ended, so at reference r the history z_0 … z_r is exactly what EVALUATION.md allows.
+
+Beyond the paper (each switchable in the config, kept because it won on validation days — see
+docs/results/models_validation.md): the decoder is restricted to each object's candidate parents,
+reads count priors (lookup tables of where the object is k ticks later given its place and the
+time of day, or its place and the last activity) and the time since the object last moved, and
+knows which rollout step it decodes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from hearth.model.base import WINDOWS
+from hearth.model.features import DayTensors, Vocabulary, time_code
+from hearth.model.layers import Block, GraphDecoder, TimeTokens, causal_mask, info_nce, mlp, soft_adjacency
+
+
+@dataclass
+class SlateProConfig:
+    d_latent: int = 32  # latent and transformer width (paper: 16)
+    heads: int = 2
+    encoder_layers: int = 1
+    dynamics_layers: int = 2
+    history: int = 24  # latents the dynamics attend to (4 hours; the paper: the whole day so far)
+    gnn_hidden: int = 32  # graph decoder width (paper: 8, reference code: 20)
+    use_prior: bool = True  # count priors as decoder inputs (beyond the paper)
+    use_since_move: bool = True  # ticks since the object last moved (beyond the paper)
+    overshoot_steps: int = WINDOWS
+    overshoot_decay: float = 0.9  # weight 0.9^k of the k-step terms (PlaNet latent overshooting)
+    overshoot_starts: int = 24  # rollout starts sampled per day for the multi-step terms
+    temperature: float = 0.1  # contrastive losses
+    first_move_weight: float = 1.0  # the decoder's second head: first new parent since the reference
+    relocation: str = "first_move"  # relocation inference: "first_move" head, or the paper's "least_stay"
+    loss_scales: dict = field(default_factory=lambda: {
+        "recon_obj": 1.0, "recon_act": 0.2, "contrast_obj_act": 0.1,
+        "pred_obj": 1.0, "pred_act": 0.2, "contrast_pred": 0.1, "overshoot": 1.0,
+    })
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _prior_parts(prior: torch.Tensor, S: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, M, 4(S+1)) priors [time marg, time first, act marg, act first] -> edge inputs
+    (B, M, S, 8) and log-probabilities (B, M, S, kind 2, table 2)."""
+    blocks = prior.unflatten(-1, (4, S + 1))  # (B, M, 4, S+1)
+    logp, logn = blocks[..., :S], blocks[..., S:]  # (B, M, 4, S), (B, M, 4, 1)
+    extra = torch.cat([logp, logn.expand_as(logp)], 2).transpose(2, 3)  # (B, M, S, 8)
+    kinds = logp.unflatten(2, (2, 2)).permute(0, 1, 4, 3, 2)  # (B, M, S, kind, table)
+    return extra, kinds
+
+
+class SlatePro(nn.Module):
+    def __init__(self, cfg: SlateProConfig, vocab: Vocabulary):
+        super().__init__()
+        self.cfg, self.vocab = cfg, vocab
+        N, A, S, d = vocab.n_nodes, len(vocab.activities), vocab.n_slots, cfg.d_latent
+        self.N, self.A, self.S = N, A, S
+        self.register_buffer("movable", torch.as_tensor(vocab.movable), persistent=False)
+        self.register_buffer("cand", torch.as_tensor(vocab.cand), persistent=False)
+        # object encoder f_enc: node identity ⊕ previous and current parent, attention, max-pool
+        self.node_id = nn.Embedding(N, d)
+        self.prev_parent = nn.Linear(N, d, bias=False)  # applied to the (soft) parent distribution
+        self.cur_parent = nn.Linear(N, d, bias=False)
+        self.time_tokens = TimeTokens(d)
+        self.enc_blocks = nn.ModuleList(Block(d, cfg.heads, cross=True) for _ in range(cfg.encoder_layers))
+        self.enc_out = nn.Linear(d, d)
+        # activity encoder g_enc (an embedding per label) and decoder g_dec (MLP classifier)
+        self.act_emb = nn.Embedding(A, d)
+        self.act_dec = mlp(d, 2 * d, A)
+        # latent dynamics h: causal transformer, absolute time added like a positional embedding
+        self.dyn_time = nn.Linear(14, d)
+        self.dyn_blocks = nn.ModuleList(Block(d, cfg.heads) for _ in range(cfg.dynamics_layers))
+        self.dyn_head = mlp(d + 14, 2 * d, d)  # also told the clock of the tick it predicts
+        # object decoder f_dec: STOT's edge message passing conditioned on the latent
+        extra = 1 + (8 if cfg.use_prior else 0) + (1 if cfg.use_since_move else 0)  # ref slot, priors, since
+        self.decoder = GraphDecoder(N, d + 14 + WINDOWS, cfg.gnn_hidden, extra, prior_residual=cfg.use_prior,
+                                    n_heads=2)  # heads: location at the tick, first move so far
+
+    # ---- encoders -------------------------------------------------------------------------------
+    def encode_objects(self, adj_prev: torch.Tensor, adj_cur: torch.Tensor, minutes: torch.Tensor) -> torch.Tensor:
+        """(B, N, N) parent matrices before/after, (B,) minute of day -> (B, d) object latent."""
+        B = adj_cur.shape[0]
+        x = self.node_id.weight + self.prev_parent(adj_prev) + self.cur_parent(adj_cur)  # (B, N, d)
+        ctx = self.time_tokens(time_code(minutes))
+        for blk in self.enc_blocks:
+            x = blk(x, context=ctx)
+        z = self.enc_out(x.max(dim=1).values)
+        assert z.shape == (B, self.cfg.d_latent)
+        return z
+
+    def encode(self, dt: DayTensors) -> dict[str, torch.Tensor]:
+        """Latents z_t of every tick: object, activity (where the label is known) and fused."""
+        adj = F.one_hot(dt.loc, self.N).float()  # (T, N, N)
+        adj_prev = torch.cat([adj[:1], adj[:-1]])
+        z_obj = self.encode_objects(adj_prev, adj, dt.minutes)
+        last = torch.cat([torch.zeros(1, dtype=torch.long), dt.act[:-1]])  # activity[t-1]
+        known = (last != 0).float()[:, None]
+        z_act = self.act_emb(last)
+        z = (z_obj + known * z_act) / (1 + known)  # fusion: a missing label contributes nothing
+        return {"z": z, "z_obj": z_obj, "z_act": z_act, "known": known[:, 0]}
+
+    # ---- latent dynamics ------------------------------------------------------------------------
+    def dynamics(self, seq: torch.Tensor, minutes: torch.Tensor, pad: torch.Tensor) -> torch.Tensor:
+        """seq (B, L, d) latents at ticks with `minutes` (B, L), `pad` (B, L) True before the day's
+        start -> (B, L, d): output p predicts the latent one tick after position p."""
+        B, L, _ = seq.shape
+        h = seq + self.dyn_time(time_code(minutes))
+        mask = causal_mask(L)[None].expand(B, L, L) | pad[:, None, :]
+        mask = mask & ~torch.eye(L, dtype=torch.bool)  # a padded position may see itself (no NaN)
+        mask = mask.repeat_interleave(self.cfg.heads, 0)
+        for blk in self.dyn_blocks:
+            h = blk(h, causal_mask=mask)
+        return self.dyn_head(torch.cat([h, time_code(minutes + 10)], -1))
+
+    # ---- object decoder -------------------------------------------------------------------------
+    def decode(self, state: torch.Tensor, ref_state: torch.Tensor, fixed: torch.Tensor, latent: torch.Tensor,
+               minutes: torch.Tensor, step: int, prior: torch.Tensor, since: torch.Tensor):
+        """Two (B, M, S) logits at the decoded tick (at `minutes`), `step` ticks after the reference:
+        every movable object's parent there, and its first new parent since the reference (or the
+        reference slot: stays). state (B, M, S) slot distribution one tick earlier (soft in a
+        rollout); ref_state (B, M, S) at the reference; prior (B, M, 4(S+1)); since (B, M)."""
+        B, M, S = state.shape
+        adj = soft_adjacency(fixed, self.movable, self.cand, state)
+        onehot_step = F.one_hot(torch.full((B,), step - 1), WINDOWS).float()
+        cond = torch.cat([latent, time_code(minutes), onehot_step], -1)
+        extra, logp = [ref_state[..., None]], None
+        if self.cfg.use_prior:
+            e, logp = _prior_parts(prior, S)
+            extra.append(e)
+        if self.cfg.use_since_move:
+            extra.append(since[..., None, None].expand(B, M, S, 1))
+        logits = self.decoder(adj, state, self.movable, self.cand, cond, torch.cat(extra, -1), logp)
+        assert logits.shape == (B, 2, M, S)
+        return logits[:, 0], logits[:, 1]
+
+    def fixed_adjacency(self, dt: DayTensors) -> torch.Tensor:
+        """(N, N) parent rows of the non-movable nodes (they never move), zero rows for movable ones."""
+        adj = F.one_hot(dt.loc[0], self.N).float()
+        adj[self.movable] = 0.0
+        return adj
+
+    # ---- rollout: encode the history, roll the latent forward, decode each step -----------------
+    def rollout(self, dt: DayTensors, starts: torch.Tensor, steps: int = WINDOWS, enc: dict | None = None) -> dict:
+        """From each start tick r: z_{r+1..r+steps} predicted from the last `history` latents, and the
+        decoded graphs (soft, fed back)."""
+        enc = self.encode(dt) if enc is None else enc
+        z, B, H = enc["z"], len(starts), self.cfg.history
+        fixed, prior = self.fixed_adjacency(dt), dt.prior
+        # row b: latents z_{r-H+1} … z_r (padding before the day's start), then the predicted ones
+        ticks = starts[:, None] + torch.arange(-H + 1, steps + 1)[None]  # (B, H + steps)
+        pad = ticks < 0
+        hist = torch.arange(H + steps)[None] < H
+        seq = z[ticks.clamp(0, z.shape[0] - 1)] * (hist & ~pad)[..., None]  # never the future
+        minutes = dt.minutes[0] + 10 * ticks  # the clock runs on past the end of the day
+        ref_state = F.one_hot(dt.slot[starts], self.S).float()
+        state = ref_state
+        latents, marg, first, act_logits = [], [], [], []
+        for k in range(1, steps + 1):
+            out = self.dynamics(seq, minutes, pad)
+            zk = out[:, H + k - 2]  # (B, d): the prediction of z_{r+k}
+            seq = torch.where((torch.arange(H + steps) == H + k - 1)[None, :, None], zk[:, None], seq)
+            lg, lf = self.decode(state, ref_state, fixed, zk, dt.minutes[starts] + 10 * k, k, prior[starts, k - 1],
+                                 dt.since_move[starts])
+            state = lg.softmax(-1)  # the soft graph is fed back
+            latents.append(zk), marg.append(lg), first.append(lf), act_logits.append(self.act_dec(zk))
+        return {"latent": torch.stack(latents, 1), "marg": torch.stack(marg, 1), "first": torch.stack(first, 1),
+                "act_logits": torch.stack(act_logits, 1)}  # (B, W, d), (B, W, M, S) ×2, (B, W, A)
+
+    @torch.no_grad()
+    def predict(self, dt: DayTensors, refs: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Probabilities at r+1 … r+W: "marg" and "first" (R, W, M, S), "act" (R, W, A)."""
+        out = self.rollout(dt, refs)
+        return {"marg": out["marg"].softmax(-1), "first": out["first"].softmax(-1),
+                "act": out["act_logits"].softmax(-1)}
+
+    # ---- losses ---------------------------------------------------------------------------------
+    def losses(self, dt: DayTensors, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
+        cfg, T, S = self.cfg, dt.loc.shape[0], self.S
+        enc = self.encode(dt)
+        z, z_obj = enc["z"], enc["z_obj"]
+        fixed, prior = self.fixed_adjacency(dt), dt.prior
+        tgt_act = dt.target_act[:-1]  # label of the interval ending at tick t, t = 1 … T-1
+        out = {}
+        # reconstruction: decode G_t from G_{t-1} and z_t; labels from the fused, object and label latents
+        state_prev = F.one_hot(dt.slot[:-1], S).float()
+        lg, _ = self.decode(state_prev, state_prev, fixed, z[1:], dt.minutes[1:], 1, prior[:-1, 0], dt.since_move[:-1])
+        out["recon_obj"] = F.cross_entropy(lg.reshape(-1, S), dt.slot[1:].reshape(-1))
+        out["recon_act"] = (F.cross_entropy(self.act_dec(z[1:]), tgt_act)
+                            + F.cross_entropy(self.act_dec(z_obj[1:]), tgt_act)
+                            + F.cross_entropy(self.act_dec(self.act_emb(tgt_act)), tgt_act)) / 3
+        # object–activity contrastive: the object latent of a step near its own label's embedding
+        sim = F.normalize(z_obj[1:], dim=-1) @ F.normalize(self.act_emb.weight, dim=-1).T
+        out["contrast_obj_act"] = F.cross_entropy(sim / cfg.temperature, tgt_act)
+        # prediction (k = 1) and latent overshooting (k = 2 … W) from sampled starts
+        n = min(cfg.overshoot_starts, T - 1)
+        starts = torch.randperm(T - 1, generator=generator)[:n].sort().values
+        ro = self.rollout(dt, starts, cfg.overshoot_steps, enc)
+        terms, weights = [], []
+        for k in range(1, cfg.overshoot_steps + 1):
+            ok = starts + k <= T - 1
+            if not ok.any():
+                continue
+            s = starts[ok]
+            obj = (F.cross_entropy(ro["marg"][ok, k - 1].reshape(-1, S), dt.target_marg[s, k - 1].reshape(-1))
+                   + cfg.first_move_weight * F.cross_entropy(ro["first"][ok, k - 1].reshape(-1, S),
+                                                             dt.target_first[s, k - 1].reshape(-1)))
+            act = F.cross_entropy(ro["act_logits"][ok, k - 1], dt.target_act[s + k - 1])
+            target = z[s + k] if k == 1 else z[s + k].detach()  # stop-gradient on later targets
+            lat = info_nce(ro["latent"][ok, k - 1], target, cfg.temperature)
+            if k == 1:
+                out["pred_obj"], out["pred_act"], out["contrast_pred"] = obj, act, lat
+            else:
+                terms.append(obj + cfg.loss_scales["pred_act"] * act + cfg.loss_scales["contrast_pred"] * lat)
+                weights.append(cfg.overshoot_decay ** k)
+        out["overshoot"] = (sum(w * t for w, t in zip(weights, terms)) / sum(weights) if terms
+                            else torch.zeros(()))
+        return out
+
+    def total_loss(self, losses: dict[str, torch.Tensor]) -> torch.Tensor:
+        return sum(self.cfg.loss_scales[k] * v for k, v in losses.items())

@@ -1,0 +1,172 @@
+"""Training loop shared by SLaTe-PRO and STOT: masking per epoch, validation F1, early stopping.
+
+A network here is an nn.Module with `losses(day_tensors, generator) -> {name: loss}`,
+`total_loss(losses)` and `predict(day_tensors, refs) -> (marginals, activity probabilities)`.
+Validation days are the training days' own hold-out (never the days you report).
+"""
+
+from __future__ import annotations
+
+import copy
+import logging
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from hearth.data import Day, Household
+from hearth.model.base import WINDOWS
+from hearth.model.features import CountPrior, DayTensors, Vocabulary, encode_day, mask_labels
+from hearth.model.inference import first_move_relocations, next_activity, relocations, tune_thresholds
+
+log = logging.getLogger(__name__)
+
+AVAILABILITY_LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
+HEADLINE_WINDOW = 3  # 30 minutes
+
+
+@dataclass
+class TrainConfig:
+    epochs: int = 40  # at most; early stopping usually ends sooner
+    lr: float = 2e-3
+    weight_decay: float = 0.0
+    patience: int = 6  # epochs without a better validation F1 before stopping
+    seed: int = 0
+    availability: float | None = None  # fixed label availability, or None: drawn per day per epoch
+    val_availability: tuple = (0.0, 1.0)  # validation F1 is the mean over these
+    grad_clip: float = 1.0
+    threads: int = 2
+    max_minutes: float = 9.0  # wall-clock budget; stops early with the best model so far
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def ground_truth_and_refs(household: Household, day: Day) -> tuple[np.ndarray, np.ndarray]:
+    """References 1 … T-7 and their ground truth (R, W, M), counted as EVALUATION.md says."""
+    from hearth.eval.metrics import ground_truth, reference_ticks  # lazy: hearth.eval imports models
+
+    refs = reference_ticks(day.n_ticks)
+    return refs, ground_truth(household, day, refs)
+
+
+def predict_tensors(net: nn.Module, vocab: Vocabulary, dt: DayTensors, refs: np.ndarray, idle: int):
+    """Relocations (and next activity, where the network models labels) at every reference."""
+    refs_t = torch.as_tensor(refs, dtype=torch.long)
+    out = net.predict(dt, refs_t)
+    nxt = next_activity(out["act"], dt.act[refs_t - 1], idle) if "act" in out else None
+    if net.cfg.relocation == "first_move":
+        return first_move_relocations(out["first"], dt.slot[refs_t], vocab.cand, refs, nxt)
+    return relocations(out["marg"], dt.slot[refs_t], vocab.cand, refs, nxt)
+
+
+class ValidationSet:
+    """Validation days encoded once per availability (seeded masks), with their ground truth."""
+
+    def __init__(self, household: Household, vocab: Vocabulary, prior: CountPrior, days: list[Day], levels,
+                 seed: int):
+        self.vocab, self.levels = vocab, tuple(levels)
+        self.refs = {d.name: ground_truth_and_refs(household, d)[0] for d in days}
+        self.truth = {d.name: ground_truth_and_refs(household, d)[1] for d in days}
+        rng = np.random.default_rng(seed + 7919)
+        self.encoded = {}
+        for p in self.levels:
+            self.encoded[p] = [encode_day(vocab, prior, d, mask_labels(d.activity, p, rng)) for d in days]
+        self.days = days
+
+    def predictions(self, net: nn.Module, idle: int) -> dict:
+        net.eval()
+        out = {p: [predict_tensors(net, self.vocab, dt, self.refs[dt.name], idle)
+                   for dt in self.encoded[p]] for p in self.levels}
+        net.train()
+        return out
+
+    def score(self, net: nn.Module, idle: int) -> tuple[float, dict, np.ndarray]:
+        """(mean headline F1 over levels at thresholds tuned on these days, {level: F1}, thresholds
+        tuned on all levels pooled)."""
+        preds = self.predictions(net, idle)
+        truths = [self.truth[d.name] for d in self.days]
+        per = {}
+        for p, rels in preds.items():
+            _, f = tune_thresholds(rels, truths)
+            per[p] = float(f[HEADLINE_WINDOW - 1])
+        pooled = [r for p in self.levels for r in preds[p]]
+        th, _ = tune_thresholds(pooled, truths * len(self.levels))
+        return float(np.mean(list(per.values()))), per, th
+
+
+def split_validation(train_days: list[Day], val_days: list[Day], fraction: float = 0.1):
+    """Use the given validation days, or hold out the last `fraction` of the training days."""
+    if val_days:
+        return train_days, val_days
+    n = max(1, int(round(len(train_days) * fraction)))
+    return train_days[:-n], train_days[-n:]
+
+
+def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: Household, train_days: list[Day],
+          val_days: list[Day], cfg: TrainConfig, progress: bool = True) -> dict:
+    """Train `net` in place (best validation state restored); returns history and thresholds."""
+    torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    idle = household.activity_index.get("idle", 0)
+    encoded = [encode_day(vocab, prior, d, leave_out=True) for d in train_days]
+    val = ValidationSet(household, vocab, prior, val_days, cfg.val_availability, cfg.seed)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    best = {"f1": -1.0, "epoch": -1, "state": copy.deepcopy(net.state_dict()), "thresholds": np.full(WINDOWS, 0.5)}
+    history = []
+    start = time.monotonic()
+    bar = _progress(progress)
+    task = bar.add_task("train", total=cfg.epochs * len(encoded), info="") if bar else None
+    try:
+        for epoch in range(cfg.epochs):
+            sums: dict[str, float] = {}
+            for i in rng.permutation(len(encoded)):
+                p = cfg.availability if cfg.availability is not None else rng.choice(AVAILABILITY_LEVELS)
+                dt = encoded[i].observe(mask_labels(train_days[i].activity, p, rng))
+                losses = net.losses(dt, gen)
+                total = net.total_loss(losses)
+                opt.zero_grad()
+                total.backward()
+                nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip)
+                opt.step()
+                for k, v in losses.items():
+                    sums[k] = sums.get(k, 0.0) + float(v) / len(encoded)
+                if bar:
+                    bar.advance(task)
+            f1, per, th = val.score(net, idle)
+            history.append({"epoch": epoch, "losses": sums, "val_f1": f1, "val_f1_by_availability": per,
+                            "seconds": time.monotonic() - start})
+            if f1 > best["f1"]:
+                best.update(f1=f1, epoch=epoch, state=copy.deepcopy(net.state_dict()), thresholds=th)
+            info = " ".join(f"{k}={v:.3f}" for k, v in sums.items())
+            msg = f"epoch {epoch} val F1 {f1:.3f} ({', '.join(f'{int(p*100)}%={v:.3f}' for p, v in per.items())}) best {best['f1']:.3f}@{best['epoch']}"
+            if bar:
+                bar.update(task, info=f"{msg} | {info}")
+                bar.console.print(msg)
+            log.info("%s | %s", msg, info)
+            if epoch - best["epoch"] >= cfg.patience:
+                break
+            if (time.monotonic() - start) / 60 > cfg.max_minutes:
+                log.warning("stopping at the %.1f-minute budget", cfg.max_minutes)
+                break
+    finally:
+        if bar:
+            bar.stop()
+    net.load_state_dict(best["state"])
+    return {"history": history, "best_epoch": best["epoch"], "best_val_f1": best["f1"],
+            "thresholds": best["thresholds"], "seconds": time.monotonic() - start}
+
+
+def _progress(enabled: bool):
+    if not enabled:
+        return None
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                   TextColumn("{task.fields[info]}"), transient=False)
+    bar.start()
+    return bar
