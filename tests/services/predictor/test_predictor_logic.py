@@ -210,3 +210,44 @@ def test_a_restart_rejoins_with_its_days_model_and_the_day_in_progress(homer_a, 
     assert swapped.phase == "observing"  # the saved lookup is not the configured model: refit on the saved days
     job = swapped.train_job()
     assert job is not None and job.model == "markov" and len(job.train_days) + len(job.val_days) == 2
+
+
+def test_even_a_model_that_reads_the_future_sees_none(homer_a):
+    """A cheating model predicts exactly the next tick's moves; fed by the predictor it finds only
+    padding after r, so it predicts nothing, while on the raw day it would be perfect."""
+    from hearth.model import Predictor, Relocations, register
+
+    @register
+    class Peeker(Predictor):
+        name = "test_peeker"
+
+        def fit(self, household, train_days, val_days):
+            pass
+
+        def predict_day(self, household, day, refs):
+            m = household.movable
+            nxt, now = day.location[refs + 1][:, m], day.location[refs][:, m]
+            dest = np.repeat(nxt[:, None, :], WINDOWS, axis=1)
+            prob = np.repeat((nxt != now)[:, None, :].astype(float), WINDOWS, axis=1)
+            return Relocations(np.asarray(refs), dest, prob)
+
+    try:
+        check_no_leak(homer_a, Peeker)
+    finally:  # keep the registry as other tests expect it
+        from hearth.model import base
+        base._REGISTRY.pop(Peeker.name, None)
+
+
+def check_no_leak(homer_a, Peeker):
+    h, days = homer_a
+    day = days[0]
+    moving = [r for r in range(1, 100) if (day.location[r + 1] != day.location[r]).any()]
+    assert Peeker().predict_day(h, day, np.array(moving)).prob.sum() > 0  # it does cheat on a raw day
+    logic = PredictorLogic(h, PredictorConfig(model="test_peeker", observe_days=1))
+    logic.observe_day(0, days[1])
+    assert logic.fit_now()
+    for k in range(h.n_ticks - WINDOWS):  # the whole day is logged before each prediction is asked
+        logic.observe_graph(1, k, names_of(h, day.location[k]))
+        logic.observe_label(1, k, h.activities[day.activity[k]])
+    for r in moving:
+        assert all(not w for w in logic.predict(1, r).windows), f"the future of tick {r} leaked"
