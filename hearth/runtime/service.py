@@ -45,7 +45,10 @@ class Service(ABC):
     name: ClassVar[str]
     Config: ClassVar[type[ServiceConfig]] = ServiceConfig
 
-    def __init__(self, bus: Bus, config: ServiceConfig):
+    def __init__(self, bus: Bus | None, config: ServiceConfig):
+        """Validate the config (raise ConfigError) and build the logic; do not use the bus here:
+        `hearth run` constructs the service before connecting (bad config fails fast, with no
+        router needed) and hands it the bus just before start()."""
         self.bus, self.config = bus, config
         self.home = config.home
         self.log = logging.getLogger(f"hearth.{self.name}")
@@ -74,8 +77,10 @@ class Service(ABC):
 class ServiceRunner:
     """Drives one service on a bus: start, periodic health, stop. Usable in-process with InMemoryBus."""
 
-    def __init__(self, service_cls: type[Service], config: ServiceConfig, bus: Bus):
-        self.service = service_cls(bus, config)
+    def __init__(self, service_cls: type[Service], config: ServiceConfig, bus: Bus,
+                 service: Service | None = None):
+        self.service = service or service_cls(bus, config)
+        self.service.bus = bus
         self.bus, self.config, self.name = bus, config, service_cls.name
         self._started = time.monotonic()
         self._last_problems = 0
@@ -127,6 +132,7 @@ def run_service(service_cls: type[Service], config: ServiceConfig, *, bus: Bus |
     """A service's whole life in this process; returns the exit status. Installs SIGTERM/SIGINT
     handlers (main thread only) that end it cleanly."""
     stop = stop or threading.Event()
+    service = service_cls(None, config)  # config errors surface here, before any connection
     if threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda signum, _frame: stop.set())
@@ -136,7 +142,7 @@ def run_service(service_cls: type[Service], config: ServiceConfig, *, bus: Bus |
                        config_file=resolve_path(config.zenoh_config), cache=config.publish_cache,
                        recover=config.recover)
     with bus:
-        runner = ServiceRunner(service_cls, config, bus)
+        runner = ServiceRunner(service_cls, config, bus, service)
         runner.start()
         try:
             runner.run_until(stop)

@@ -172,3 +172,18 @@ def test_hub_links_to_cloud_with_the_shipped_configs(hearth_process, wait_until)
         token = trainer.liveliness_token(keys.alive(HOME, "trainer"))
         assert wait_until(lambda: keys.alive(HOME, "trainer") in home.alive(keys.alive_any(HOME)), 10)
         token.close()
+
+
+def test_run_takes_config_file_env_and_flags(zenoh_router, hearth_process, tmp_path):
+    cfg = tmp_path / "activity.yaml"
+    cfg.write_text("smoother: passthrough\nwindow: 7\nvocabulary: [unknown, nap]\nhome: from-file\n")
+    p = hearth_process(["run", "activity", "--config", str(cfg), "--router", zenoh_router.endpoint,
+                        "--window", "5"], env={"HEARTH_ACTIVITY_MIN_CONFIDENCE": "0.6", "HEARTH_HOME": "from-env"})
+    p.wait_for("activity ready")
+    line = next(x for x in p.output.splitlines() if "activity ready" in x)
+    for part in ("home='from-env'", "smoother='passthrough'", "window=5", "min_confidence=0.6",
+                 "vocabulary=['unknown', 'nap']"):
+        assert part in line
+    assert p.stop() == 0
+    bad = hearth_process(["run", "activity", "--config", str(cfg), "--smoother", "median"])
+    assert bad.proc.wait(timeout=30) == 2 and "unknown smoother 'median'" in bad.output
