@@ -29,6 +29,9 @@ DOOR = 1.0  # door opening width
 GAP = 0.1  # gap between pieces along a wall
 FRONT_MARGIN = 1.0  # free band along a room's front wall (floor shelf + door)
 PANEL = 0.03  # shelf-unit panel thickness
+AISLE = 0.7  # free band between back-wall pieces and side-wall pieces (to reach corners)
+FLAT_FRONT = 0.5  # band of a rug in front of the furniture standing on it
+MAX_SHELF_DEPTH = 0.6  # how deep into a surface objects are put (from its front edge)
 
 
 @dataclass(frozen=True)
@@ -146,7 +149,7 @@ def _group_width(h: Household, node: int, children: dict[int, list[int]]) -> tup
     spec = fixed_spec(h.nodes[node].cls, h.nodes[node].category)
     kids = [fixed_spec(h.nodes[c].cls, h.nodes[c].category) for c in children.get(node, [])]
     need = sum(k.width for k in kids) + GAP * len(kids) + (0.5 if kids else 0.0)
-    depth = max([spec.depth] + [k.depth + (0.3 if spec.kind == "flat" else 0.0) for k in kids])
+    depth = max([spec.depth] + [k.depth + (FLAT_FRONT if spec.kind == "flat" else 0.0) for k in kids])
     return max(spec.width, need), depth
 
 
@@ -183,7 +186,7 @@ def _assign_walls(groups, width):
     back_depth = max([d for _, w, d in groups if w <= width] + [0.0])
     for g, w, d in groups:
         for wall in ("back", "left", "right"):
-            length = width if wall == "back" else ROOM_DEPTH - FRONT_MARGIN - min(back_depth, 1.0) - GAP
+            length = width if wall == "back" else ROOM_DEPTH - FRONT_MARGIN - min(back_depth, 1.0) - AISLE
             if used[wall] + w <= length + 1e-9:
                 out.append((wall, g, used[wall], w, d))
                 used[wall] += w + GAP
@@ -191,7 +194,7 @@ def _assign_walls(groups, width):
         else:
             return None
     back_depth = max([d for wall, _, _, _, d in out if wall == "back"] + [0.0])
-    side_len = ROOM_DEPTH - FRONT_MARGIN - back_depth - GAP
+    side_len = ROOM_DEPTH - FRONT_MARGIN - back_depth - AISLE
     side_depth = {wall: max([d for wl, _, _, _, d in out if wl == wall] + [0.0]) for wall in ("left", "right")}
     if any(used[w] - GAP > side_len + 1e-9 for w in ("left", "right")):
         return None
@@ -205,9 +208,9 @@ def _place_group(lay, h, children, room, rb: Box, wall, node, u0, w, d, placed):
     if wall == "back":
         origin, u, v = (rb.x0, rb.y1), (1.0, 0.0), (0.0, -1.0)
     elif wall == "left":
-        origin, u, v = (rb.x0, rb.y1 - back_depth - GAP), (0.0, -1.0), (1.0, 0.0)
+        origin, u, v = (rb.x0, rb.y1 - back_depth - AISLE), (0.0, -1.0), (1.0, 0.0)
     else:
-        origin, u, v = (rb.x1, rb.y1 - back_depth - GAP), (0.0, -1.0), (-1.0, 0.0)
+        origin, u, v = (rb.x1, rb.y1 - back_depth - AISLE), (0.0, -1.0), (-1.0, 0.0)
     spec = fixed_spec(h.nodes[node].cls, h.nodes[node].category)
     kids = children.get(node, [])
     pdepth = d if spec.kind == "flat" else spec.depth
@@ -217,14 +220,17 @@ def _place_group(lay, h, children, room, rb: Box, wall, node, u0, w, d, placed):
     for c in kids:
         cs = fixed_spec(h.nodes[c].cls, h.nodes[c].category)
         if spec.kind == "flat":
-            b0 = (pdepth - cs.depth) / 2
+            b0 = 0.05  # at the back of the rug; its front band is where objects go
         else:
             b0 = 0.0
         _make_piece(lay, c, room, cs, origin, u, v, cu - cs.width, cu, b0, b0 + cs.depth, piece.bounds.z1)
         cu -= cs.width + GAP
     if kids and piece.shelves:  # what is left of the parent's top, left of its children
         s = piece.shelves[-1] if spec.kind != "shelves" else None
-        if s is not None:
+        if s is not None and spec.kind == "flat":  # rug: the band in front of what stands on it
+            x0, y0, x1, y1 = _world(origin, u, v, u0 + 0.05, u0 + w - 0.05, pdepth - FLAT_FRONT + 0.05, pdepth - 0.05)
+            piece.shelves[-1] = Shelf(node, x0, y0, x1, y1, s.z, s.headroom)
+        elif s is not None:
             x0, y0, x1, y1 = _world(origin, u, v, u0 + 0.03, cu - 0.02, 0.03, pdepth - 0.03)
             piece.shelves[-1] = Shelf(node, x0, y0, x1, y1, s.z, s.headroom)
 
@@ -255,8 +261,9 @@ def _make_piece(lay, node, room, spec: FixedSpec, origin, u, v, a0, a1, b0, b1, 
         boxes.append(bounds)
         if spec.kind == "flat":
             shelves.append(Shelf(node, x0 + 0.05, y0 + 0.05, x1 - 0.05, y1 - 0.05, z1, 1.0))
-        else:
-            shelves.append(Shelf(node, x0 + 0.03, y0 + 0.03, x1 - 0.03, y1 - 0.03, z1, 0.6))
+        else:  # only the front band of a deep piece (a bed) is used: the arm reaches no further
+            fx0, fy0, fx1, fy1 = _world(origin, u, v, a0 + 0.03, a1 - 0.03, max(b0 + 0.03, b1 - MAX_SHELF_DEPTH), b1 - 0.03)
+            shelves.append(Shelf(node, fx0, fy0, fx1, fy1, z1, 0.6))
     facing = (v[0], v[1])  # into the room
     piece = Piece(node, room, spec, bounds, boxes, shelves, facing, front)
     lay.pieces[node] = piece

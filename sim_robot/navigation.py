@@ -137,12 +137,13 @@ def approach_point(grid: Grid, layout: Layout, node: int, target_xy, reach: floa
     """A free, reachable standing point within `reach` of `target_xy` in front of `node`.
 
     `node` is the fixed piece or room the target lies on; candidates are spread along the piece's
-    front edge (or around the target on a room floor) and the closest to the target wins.
+    front edge (or around the target on a room floor or a rug, which the robot drives over) and the
+    closest to the target wins.
     """
     tx, ty = target_xy
     cands = []
     piece = layout.pieces.get(node)
-    if piece is not None:
+    if piece is not None and piece.obstacle:
         (ax, ay), (bx, by) = piece.front
         fx, fy = piece.facing
         ex, ey = bx - ax, by - ay

@@ -32,7 +32,7 @@ class Move:
 
 class Resident:
     def __init__(self, world: World, day: Day, seed: int = 0, spread: bool = True,
-                 take_from_robot: Callable[[int], None] | None = None):
+                 take_from_robot: Callable[[int, float], None] | None = None):
         self.world, self.day, self.h = world, day, world.h
         self.take_from_robot = take_from_robot
         rng = np.random.default_rng([seed, 0x5E5])
@@ -61,7 +61,7 @@ class Resident:
             self._next += 1
             for obj in targets:
                 if obj in self.world.held and self.take_from_robot is not None:
-                    self.take_from_robot(obj)
+                    self.take_from_robot(obj, t)
             src = {o: self.world.placement[o].parent if o in self.world.placement else -2 for o in targets}
             self.world.move(targets, t)
             done += [Move(t, k, o, src[o], d) for o, d in targets.items()]

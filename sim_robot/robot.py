@@ -28,7 +28,7 @@ class TaskStatus(str, enum.Enum):
     FAILED = "failed"
 
 
-KINDS = ("pick", "place", "return")
+KINDS = ("pick", "place", "fetch", "return")  # fetch = place (picking the object first if needed)
 
 
 @dataclass
@@ -122,8 +122,8 @@ class Robot:
             return f"no object named {obj!r}"
         if not self.h.nodes[task.obj].movable:
             return f"{obj} cannot be moved"
-        if kind == "place" and dest is None:
-            return "a place task needs a destination"
+        if kind in ("place", "fetch") and dest is None:
+            return f"a {kind} task needs a destination"
         if kind == "return" and dest is None:
             task.dest = self.world.initial_parent(task.obj)
         if task.dest is not None:
@@ -157,13 +157,13 @@ class Robot:
         self._set(task, TaskStatus.FAILED, now_s, reason)
         self.current, self.path = None, []
 
-    def take_from_robot(self, obj: int) -> None:
+    def take_from_robot(self, obj: int, now_s: float) -> None:
         """The resident takes the object out of the gripper (their routine needs it)."""
         if self.holding != obj:
             return
         self._release()
         if self.current is not None and self.current.obj == obj:
-            self._fail(self.current, self.world.awake_until, "the resident took the object")
+            self._fail(self.current, now_s, "the resident took the object")
 
     # ------------------------------------------------------------------ gripper
     def _grasp(self, obj: int) -> None:

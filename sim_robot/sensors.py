@@ -153,7 +153,7 @@ class OdometryConfig:
 @dataclass(frozen=True)
 class Odometry:
     stamp_s: float
-    x: float  # pose in the odometry frame (starts at the dock, drifts)
+    x: float  # pose in the odometry frame (= world frame at the start, then drifts)
     y: float
     yaw: float
     v: float  # measured forward speed (m/s)
@@ -162,12 +162,13 @@ class Odometry:
 
 
 class WheelOdometry:
-    """Integrates noisy wheel increments; starts at (0, 0, 0) at the robot's start pose."""
+    """Integrates noisy wheel increments from the start pose: the odometry frame is the world
+    frame at the start of the day, and drifts from it as the robot drives."""
 
-    def __init__(self, config: OdometryConfig | None = None, seed: int = 0):
+    def __init__(self, config: OdometryConfig | None = None, seed: int = 0, start=(0.0, 0.0, 0.0)):
         self.config = config or OdometryConfig()
         self.rng = np.random.default_rng([seed, 0x0D0])
-        self.x = self.y = self.yaw = 0.0
+        self.x, self.y, self.yaw = (float(v) for v in start)
 
     def integrate(self, d_trans: float, d_rot: float, dt: float, stamp_s: float, truth) -> Odometry:
         c = self.config

@@ -80,7 +80,7 @@ class HomeSim:
         self.standin = ActivityStandIn(household.activities, c.activity)
         self.lidar = Lidar(self.world.p, c.lidar, seed=c.seed)
         self.camera = Camera(self.world.p, c.camera)
-        self.odom = WheelOdometry(c.odometry, seed=c.seed)
+        self.odom = WheelOdometry(c.odometry, seed=c.seed, start=(self.robot.x, self.robot.y, self.robot.yaw))
         self._next_lidar = self._next_camera = self.clock.seconds
         self._last_tick = -1
         self._arrivals = 0

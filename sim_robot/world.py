@@ -55,7 +55,8 @@ class World:
         self.object_body: dict[int, int] = {}  # movable node index -> body id
         self.placement: dict[int, Placement] = {}
         self.held: set[int] = set()
-        self.awake_until = 0.0  # household seconds until which physics keeps stepping
+        self.awake_until = 0.0  # household time of the last wake-up + SETTLE_S
+        self._settle_left = 0.0  # physics seconds still to run before everything is at rest
         self.physics_steps = 0
         self._build_static()
         self._build_objects()
@@ -179,7 +180,7 @@ class World:
         self.p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0))
         self.p.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP)
         self.placement[obj] = Placement(parent, shelf, x, y, size)
-        self.awake_until = max(self.awake_until, now_s + SETTLE_S)
+        self._wake(now_s)
         return True
 
     def apply_row(self, parents, now_s: float) -> list[int]:
@@ -208,6 +209,10 @@ class World:
                 self._force_place(i, todo[i], now_s)
         return order
 
+    def _wake(self, now_s: float) -> None:
+        self.awake_until = max(self.awake_until, now_s + SETTLE_S)
+        self._settle_left = SETTLE_S
+
     def _force_place(self, obj: int, parent: int, now_s: float) -> None:
         """Last resort when a parent is full: its first shelf's centre, raised above the rest."""
         shelves = self.layout.shelves_of(parent)
@@ -217,7 +222,7 @@ class World:
         body = self.object_body[obj]
         self.p.resetBasePositionAndOrientation(body, (x, y, s.z + size[2] / 2 + 0.002), (0, 0, 0, 1))
         self.placement[obj] = Placement(parent, s, x, y, size)
-        self.awake_until = max(self.awake_until, now_s + SETTLE_S)
+        self._wake(now_s)
 
     def _depth(self, i: int, todo: dict[int, int]) -> int:
         """How many objects down the chain under object i (after the move) reaches a fixed node."""
@@ -237,20 +242,18 @@ class World:
         return node
 
     # ---------------------------------------------------------------- physics
-    def step_physics(self, now_s: float, dt_s: float) -> None:
-        """Step physics over `dt_s` household seconds, only while something may be awake."""
-        if now_s - dt_s >= self.awake_until:
-            return
-        n = int(round(min(dt_s, self.awake_until - (now_s - dt_s)) * PHYSICS_HZ))
-        for _ in range(max(n, 1)):
+    def step_physics(self, now_s: float, dt_s: float) -> int:
+        """Run physics for up to dt_s, while something woken recently may still be settling
+        (SETTLE_S after the last wake-up); at rest every body sleeps and nothing is stepped."""
+        n = int(round(min(dt_s, self._settle_left) * PHYSICS_HZ))
+        for _ in range(n):
             self.p.stepSimulation()
-        self.physics_steps += max(n, 1)
+        self._settle_left = max(0.0, self._settle_left - dt_s)
+        self.physics_steps += n
+        return n
 
     def settle(self) -> None:
-        for _ in range(int(SETTLE_S * PHYSICS_HZ)):
-            self.p.stepSimulation()
-        self.physics_steps += int(SETTLE_S * PHYSICS_HZ)
-        self.awake_until = 0.0
+        self.step_physics(0.0, SETTLE_S)
 
     # ---------------------------------------------------------------- reading back
     def object_xy(self, obj: int) -> tuple[float, float]:
