@@ -17,6 +17,7 @@ The CA key signs everything: keep it off the hub and the cloud host (only ca.pem
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import subprocess
 import sys
@@ -56,12 +57,16 @@ def make_ca(out: Path, name: str = "hearth-ca", days: int = 825) -> tuple[Path, 
     return cert, key
 
 
-def make_cert(out: Path, cn: str, sans: list[str] | None = None, days: int = 825) -> tuple[Path, Path]:
-    """out/<cn>.pem and out/<cn>-key.pem signed by out/ca.pem (usable as server and client)."""
-    ca_cert, ca_key = out / "ca.pem", out / "ca-key.pem"
+def make_cert(ca: Path, cn: str, sans: list[str] | None = None, days: int = 825, *, out: Path | None = None,
+              stem: str | None = None) -> tuple[Path, Path]:
+    """out/<stem>.pem and out/<stem>-key.pem (out defaults to the CA's folder, stem to cn) for CN `cn`,
+    signed by ca/ca.pem; usable as server and as client certificate."""
+    ca_cert, ca_key = ca / "ca.pem", ca / "ca-key.pem"
     if not ca_cert.exists():
-        raise CertError(f"no CA in {out}: make_ca first")
-    cert, key = out / f"{cn}.pem", out / f"{cn}-key.pem"
+        raise CertError(f"no CA in {ca}: make_ca first")
+    out = out or ca
+    out.mkdir(parents=True, exist_ok=True)
+    cert, key = out / f"{stem or cn}.pem", out / f"{stem or cn}-key.pem"
     names = list(dict.fromkeys([cn, *DEFAULT_SANS, *(sans or [])]))
     with tempfile.TemporaryDirectory() as tmp:
         csr, ext = Path(tmp) / "req.csr", Path(tmp) / "ext.cnf"
@@ -70,8 +75,8 @@ def make_cert(out: Path, cn: str, sans: list[str] | None = None, days: int = 825
                                   "extendedKeyUsage=serverAuth,clientAuth", ""]))
         _openssl("req", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:P-256", "-nodes", "-keyout", str(key),
                  "-out", str(csr), "-subj", f"/O=Hearth/CN={cn}")
-        _openssl("x509", "-req", "-in", str(csr), "-CA", str(ca_cert), "-CAkey", str(ca_key), "-CAcreateserial",
-                 "-out", str(cert), "-days", str(days), "-extfile", str(ext))
+        _openssl("x509", "-req", "-in", str(csr), "-CA", str(ca_cert), "-CAkey", str(ca_key), "-set_serial",
+                 str(int.from_bytes(os.urandom(8), "big")), "-out", str(cert), "-days", str(days), "-extfile", str(ext))
     key.chmod(0o600)
     return cert, key
 

@@ -1,0 +1,56 @@
+# Who may say and hear what on the home hub: deploy/new_home.py turns this into the hub router's
+# access_control (default deny) and the cloud router's. Each service entry mirrors the contract
+# table of services/<name>/README.md (tests/deploy/test_contracts.py compares them); services not
+# built yet (mapping, dialogue) are listed with the contract ARCHITECTURE.md gives them.
+#
+# <home> is the home id; '*' is one key segment, '**' any number. Every service also publishes
+# hearth/<home>/<name>/health and holds the liveliness token hearth/<home>/alive/<name>.
+#   publishes: put            subscribes: declare_subscriber (and receiving the puts)
+#   serves:    a queryable    requests:   get on a queryable
+services:
+  activity:
+    subscribes: [hearth/<home>/*/raw_activity, hearth/<home>/*/clock]
+    publishes: [hearth/<home>/activity/label]
+  predictor:
+    subscribes: [hearth/<home>/*/scene_graph, hearth/<home>/activity/label]
+    publishes: [hearth/<home>/predictor/prediction]
+    serves: [hearth/<home>/predictor/predict]
+    requests: [hearth/<home>/dialogue/ask]
+  executor:
+    subscribes: [hearth/<home>/predictor/prediction, hearth/<home>/mapping/scene_graph,
+                 hearth/<home>/activity/label, hearth/<home>/*/task_status]
+    publishes: [hearth/<home>/executor/task_$*]   # the only sender of robot tasks
+  recorder:
+    subscribes: [hearth/<home>/**]
+  mapping:
+    subscribes: [hearth/<home>/robot/*]
+    publishes: [hearth/<home>/mapping/scene_graph]
+  dialogue:
+    serves: [hearth/<home>/dialogue/ask]
+  # The simulated home (sim_robot): resident, robot sensors, clock, activity stand-in. A real robot
+  # gets the same entry under its own name.
+  sim:
+    subscribes: [hearth/<home>/executor/task_$*]
+    publishes: [hearth/<home>/sim/clock, hearth/<home>/sim/raw_activity, hearth/<home>/sim/scene_graph,
+                hearth/<home>/robot/*]
+  # People and tools on the hub (hearth demo's watcher, dashboards): read everything, say nothing.
+  monitor:
+    subscribes: [hearth/<home>/**]
+    watches: [hearth/<home>/alive/*]
+
+# What crosses the hub-cloud link, as the hub sees the cloud router (certificate CN "cloud"):
+# the cloud hears the home's routine (training data) and health; nothing the cloud says reaches a
+# home topic, so nothing from the cloud can command the robot.
+cloud_link:
+  subscribes: [hearth/<home>/activity/label, hearth/<home>/*/scene_graph, hearth/<home>/predictor/prediction,
+               hearth/<home>/*/health]
+  watches: [hearth/<home>/alive/*]
+  publishes: []
+
+# Services in the cloud (mutual-TLS client certificates, CN "cloud-<home>-<name>"), as the cloud
+# router sees them. Training runs here (the predictor service in observation/refit mode).
+cloud_services:
+  predictor:
+    subscribes: [hearth/<home>/*/scene_graph, hearth/<home>/activity/label]
+    publishes: [hearth/<home>/predictor/prediction]
+    serves: [hearth/<home>/predictor/predict]
