@@ -15,10 +15,9 @@ services:
     subscribes: [hearth/<home>/*/scene_graph, hearth/<home>/activity/label]
     publishes: [hearth/<home>/predictor/prediction]
     serves: [hearth/<home>/predictor/predict]
-    requests: [hearth/<home>/dialogue/ask]
   executor:
     subscribes: [hearth/<home>/predictor/prediction, hearth/<home>/mapping/scene_graph,
-                 hearth/<home>/activity/label, hearth/<home>/*/task_status]
+                 hearth/<home>/activity/label, hearth/<home>/*/task_status, hearth/<home>/*/clock]
     publishes: [hearth/<home>/executor/task_$*]   # the only sender of robot tasks
   recorder:
     subscribes: [hearth/<home>/**]

@@ -1,0 +1,69 @@
+"""deploy/contracts.yaml (the source of the routers' access control) says what each service's
+README contract table says: every row granted, nothing granted that no row asks for."""
+
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[2]
+CONTRACTS = yaml.safe_load((REPO / "deploy" / "contracts.yaml").read_text())
+ROW = re.compile(r"^\|\s*(subscribes|publishes|queryable)\s*\|\s*[^`|]*`([^`]+)`")
+KIND = {"subscribes": "subscribes", "publishes": "publishes", "queryable": "serves"}
+WITH_README = sorted(p.parent.name for p in (REPO / "services").glob("*/README.md"))
+
+
+def readme_rows(service: str) -> dict[str, list[str]]:
+    rows = {"subscribes": [], "publishes": [], "serves": []}
+    for line in (REPO / "services" / service / "README.md").read_text().splitlines():
+        m = ROW.match(line)
+        if m and not m.group(2).endswith("/health"):  # health: granted to every service
+            rows[KIND[m.group(1)]].append(m.group(2))
+    return rows
+
+
+def sample(key: str) -> str:
+    """A concrete key of a README key: every <placeholder> (home, robot, recogniser) becomes 'x'."""
+    return re.sub(r"<[^>]+>", "x", key)
+
+
+def includes(pattern: str, key: str) -> bool:
+    """Whether zenoh key expression `pattern` (with *, ** and $*) matches the concrete `key`."""
+    parts = []
+    for chunk in pattern.replace("<home>", "x").split("/"):
+        parts.append(".*" if chunk == "**" else "[^/]+" if chunk == "*" else
+                     re.escape(chunk).replace(r"\$\*", "[^/]*"))
+    regex = "/".join(parts).replace("/.*", "(/.*)?")
+    return re.fullmatch(regex, key) is not None
+
+
+@pytest.mark.parametrize("service", WITH_README)
+def test_contract_grants_exactly_the_readme_rows(service):
+    assert service in CONTRACTS["services"], f"services/{service} has no entry in deploy/contracts.yaml"
+    granted = CONTRACTS["services"][service] or {}
+    rows = readme_rows(service)
+    assert any(rows.values()), f"no contract rows parsed from services/{service}/README.md"
+    for kind, keys in rows.items():
+        patterns = granted.get(kind) or []
+        for key in keys:
+            assert any(includes(p, sample(key)) for p in patterns), f"{service}: README {kind} {key} not granted"
+        for p in patterns:
+            assert any(includes(p, sample(key)) for key in keys), f"{service}: {kind} {p} is in no README row"
+    extra = set(granted) - {"subscribes", "publishes", "serves"}
+    assert not extra, f"{service}: grants {extra} that its README does not list"
+
+
+def test_only_the_executor_may_send_robot_tasks():
+    task = "hearth/x/executor/task_robot"
+    senders = [name for name, c in CONTRACTS["services"].items()
+               if any(includes(p, task) for p in (c or {}).get("publishes", []))]
+    assert senders == ["executor"]
+    assert not CONTRACTS["cloud_link"].get("publishes")
+
+
+def test_includes_is_zenoh_like():
+    assert includes("hearth/<home>/executor/task_$*", "hearth/x/executor/task_robot")
+    assert not includes("hearth/<home>/executor/task_$*", "hearth/x/executor/label")
+    assert includes("hearth/<home>/**", "hearth/x/a/b") and includes("hearth/<home>/*/clock", "hearth/x/sim/clock")
+    assert not includes("hearth/<home>/*/clock", "hearth/x/a/b/clock")
