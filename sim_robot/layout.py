@@ -29,7 +29,7 @@ DOOR = 1.0  # door opening width
 GAP = 0.1  # gap between pieces along a wall
 FRONT_MARGIN = 1.0  # free band along a room's front wall (floor shelf + door)
 PANEL = 0.03  # shelf-unit panel thickness
-AISLE = 0.7  # free band between back-wall pieces and side-wall pieces (to reach corners)
+AISLE = 1.0  # free band between back-wall pieces and side-wall pieces (to reach corners)
 FLAT_FRONT = 0.5  # band of a rug in front of the furniture standing on it
 MAX_SHELF_DEPTH = 0.6  # how deep into a surface objects are put (from its front edge)
 

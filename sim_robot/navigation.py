@@ -157,11 +157,14 @@ def approach_point(grid: Grid, layout: Layout, node: int, target_xy, reach: floa
         for r in (0.45, 0.55, 0.7, 0.85):
             for a in np.linspace(0, 2 * math.pi, 16, endpoint=False):
                 cands.append((tx + r * math.cos(a), ty + r * math.sin(a)))
+    room = layout.rooms.get(layout.room_of(node))
     best = None
     for x, y in cands:
         d = math.hypot(x - tx, y - ty)
         if d > reach or not (0 <= x < layout.width and 0 <= y < layout.depth) or not grid.free(x, y):
             continue
+        if room is not None and not (room.box.x0 <= x <= room.box.x1 and room.box.y0 <= y <= room.box.y1):
+            continue  # stand in the same room: the arm does not reach through walls
         if reachable is not None and not reachable[grid.cell(x, y)]:
             continue
         if best is None or d < best[0] - 1e-9:

@@ -1,61 +1,81 @@
-"""Fixed RGB-D cameras in the rooms (an additive option for the mapping service).
+"""Fixed RGB-D cameras in the rooms, aimed at the places (an additive option for the mapping service).
 
-Each room gets one camera high in each corner, looking diagonally across the room and down, so
-that every piece's open front is seen by some camera from the far side. A room camera is the
-robot's `Camera` model with a fixed "base" pose: its pose and intrinsics are known (installed and
-calibrated), so mapping lifts its detections without any localisation.
+A camera hangs under the ceiling in front of every top-level piece of furniture (what stands on
+it, a sink or a microwave, is seen with it), looking down at the piece's open front; a few more
+look at the floor strip along each room's front wall, where things are put down on the floor.
+A room camera is the robot's `Camera` model with a fixed "base" pose: its pose and intrinsics are
+known (installed and calibrated), so mapping lifts its detections without any localisation.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from .sensors import Camera, CameraConfig, Frame
+from .sensors import Camera, CameraConfig, Frame, yaw_matrix
 from .world import World
 
 
 @dataclass
 class RoomCameraConfig:
-    width: int = 320
-    height: int = 240
+    width: int = 640
+    height: int = 480
     vfov_deg: float = 60.0
-    mount_height: float = 2.1  # m above the floor
-    pitch_deg: float = -32.0
-    inset: float = 0.12  # distance from the walls (m)
-    period_s: float = 120.0  # household seconds between captures of one camera
+    mount_height: float = 2.15  # m above the floor (above the tallest furniture)
+    distance: float = 1.8  # how far in front of a piece its camera hangs (less where the room ends)
+    floor_span: float = 3.0  # one floor-strip camera per this many metres of strip
+    period_s: float = 120.0  # household seconds between two captures of one camera
 
 
 @dataclass(frozen=True)
 class RoomCamera:
-    name: str  # "<room>_<corner>", a valid key segment
+    name: str  # "<room>_<what it looks at>", a valid key segment
     room: str
     base: tuple[float, float, float]  # x, y, yaw of the mount point on the floor plan
     camera: Camera
 
     @property
     def T_world_cam(self) -> np.ndarray:
-        from .sensors import yaw_matrix
         return yaw_matrix(*self.base) @ self.camera.T_base_cam
 
     def capture(self, stamp_s: float) -> Frame:
         return self.camera.capture(*self.base, stamp_s)
 
 
+def _aimed(world: World, c: RoomCameraConfig, name: str, room: str, x: float, y: float, tx: float, ty: float,
+           tz: float) -> RoomCamera:
+    yaw = math.atan2(ty - y, tx - x)
+    pitch = -math.degrees(math.atan2(c.mount_height - tz, math.hypot(tx - x, ty - y)))
+    cfg = CameraConfig(width=c.width, height=c.height, vfov_deg=c.vfov_deg, mount_xyz=(0.0, 0.0, c.mount_height),
+                       pitch_deg=pitch)
+    return RoomCamera(name, room, (x, y, yaw), Camera(world.p, cfg))
+
+
 def room_cameras(world: World, config: RoomCameraConfig | None = None) -> list[RoomCamera]:
     c = config or RoomCameraConfig()
-    cam_cfg = CameraConfig(width=c.width, height=c.height, vfov_deg=c.vfov_deg, mount_xyz=(0.0, 0.0, c.mount_height),
-                           pitch_deg=c.pitch_deg)
+    lay, h = world.layout, world.h
     out = []
-    for room in world.layout.rooms.values():
-        b = room.box
-        name = world.h.nodes[room.node].name
-        corners = {"fl": (b.x0 + c.inset, b.y0 + c.inset), "fr": (b.x1 - c.inset, b.y0 + c.inset),
-                   "bl": (b.x0 + c.inset, b.y1 - c.inset), "br": (b.x1 - c.inset, b.y1 - c.inset)}
-        cx, cy = (b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2
-        for tag, (x, y) in corners.items():
-            yaw = math.atan2(cy - y, cx - x)
-            out.append(RoomCamera(f"{name}_{tag}", name, (x, y, yaw), Camera(world.p, replace(cam_cfg))))
+    for piece in lay.pieces.values():
+        if world.initial_parent(piece.node) != piece.room:
+            continue  # stands on another piece: seen by that piece's camera
+        if not piece.shelves:
+            continue
+        rb = lay.rooms[piece.room].box
+        (ax, ay), (bx, by) = piece.front
+        fx, fy = piece.facing
+        mx, my = (ax + bx) / 2, (ay + by) / 2
+        room_left = (rb.x1 - mx if fx > 0 else mx - rb.x0) if fx else (rb.y1 - my if fy > 0 else my - rb.y0)
+        d = max(0.6, min(c.distance, room_left - 0.1))
+        b = piece.bounds
+        out.append(_aimed(world, c, f"{h.nodes[piece.room].name}_{h.nodes[piece.node].name}", h.nodes[piece.room].name,
+                          mx + fx * d, my + fy * d, mx, my, (b.z0 + b.z1) / 2))
+    for room in lay.rooms.values():
+        f, rb = room.floor, room.box
+        n = max(1, math.ceil((f.x1 - f.x0) / c.floor_span))
+        for k in range(n):
+            tx = f.x0 + (k + 0.5) * (f.x1 - f.x0) / n
+            out.append(_aimed(world, c, f"{h.nodes[room.node].name}_floor{k}", h.nodes[room.node].name,
+                              tx, min(rb.y1 - 0.1, f.y1 + 2.0), tx, (f.y0 + f.y1) / 2, 0.0))
     return out
