@@ -14,6 +14,7 @@ core has no bus dependency; sim_robot/bridge.py publishes a step's outputs.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -85,6 +86,7 @@ class HomeSim:
         self._last_tick = -1
         self._arrivals = 0
         self.counts = {"steps": 0, "scans": 0, "frames": 0, "labels": 0, "moves": 0}
+        self.timing = {k: 0.0 for k in ("resident", "robot", "physics", "lidar", "camera", "other")}  # wall s
 
     @classmethod
     def from_folder(cls, folder: str | Path, day: str = "000", config: SimConfig | None = None) -> "HomeSim":
@@ -102,30 +104,42 @@ class HomeSim:
         return self.robot.submit(kind, obj, dest, task_id, now_s=self.clock.seconds)
 
     def step(self) -> StepOutput:
-        c, now = self.c, self.clock.seconds
+        c, now, tm, clock = self.c, self.clock.seconds, self.timing, time.perf_counter
+        t0 = clock()
         moves = self.resident.update(now)
+        t1 = clock()
         self.robot.updates = []
         dist, rot = self.robot.update(now, c.step_s)
+        t2 = clock()
         self.clock.advance(c.step_s)
         now = self.clock.seconds
         self.world.step_physics(now, c.step_s)
+        t3 = clock()
+        tm["resident"] += t1 - t0
+        tm["robot"] += t2 - t1
+        tm["physics"] += t3 - t2
         r = self.robot
         pose = (r.x, r.y, r.yaw)
         out = StepOutput(now, self.odom.integrate(dist, rot, c.step_s, now, pose), moves=moves,
                          task_updates=list(r.updates))
         moving = dist > 0 or rot != 0 or r.busy
         if now + 1e-9 >= self._next_lidar:
+            t = clock()
             out.scan = self.lidar.scan(r.x, r.y, r.yaw, now)
+            tm["lidar"] += clock() - t
             self._next_lidar = now + (c.lidar_period_s if moving else c.parked_lidar_period_s)
         elif moving:
             self._next_lidar = min(self._next_lidar, now + c.lidar_period_s)
         arrived = r.arrivals != self._arrivals
         self._arrivals = r.arrivals
         if arrived or now + 1e-9 >= self._next_camera:
+            t = clock()
             out.frame = self.camera.capture(r.x, r.y, r.yaw, now)
+            tm["camera"] += clock() - t
             self._next_camera = now + (c.camera_period_s if moving else c.parked_camera_period_s)
         elif moving:
             self._next_camera = min(self._next_camera, now + c.camera_period_s)
+        t = clock()
         out.label = self.standin.observe(self.resident.activity(now), now)
         tick = self.clock.tick(self.h.dt_minutes)
         on_tick = math.isclose(now / 60.0, self.h.start_minute + tick * self.h.dt_minutes, abs_tol=1e-6)
@@ -138,6 +152,7 @@ class HomeSim:
         n["frames"] += out.frame is not None
         n["labels"] += out.label is not None
         n["moves"] += len(moves)
+        tm["other"] += clock() - t
         return out
 
     def truth_now(self) -> GroundTruth:
