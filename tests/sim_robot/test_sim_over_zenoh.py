@@ -1,6 +1,5 @@
 """`hearth run sim` as a process behind a real Zenoh router: ticks arrive, a task is carried out."""
 
-
 from hearth.bus import ZenohBus, keys
 from hearth.msgs import Clock, RobotTask, TaskAction, TaskState, TaskStatus
 from sim_robot.bridge import sim_key
