@@ -95,8 +95,10 @@ class Tuned:
 
 
 def out_of_fold(name: str, config: dict, household: Household, days: list[Day], masked: list[Day],
-                folds: int) -> tuple[Pool, Predictor | None]:
-    """Pool of out-of-fold predictions; with folds=1 also the hold-out-fitted predictor."""
+                folds: int, truths: list[np.ndarray] | None = None) -> tuple[Pool, Predictor | None]:
+    """Pool of out-of-fold predictions; with folds=1 also the hold-out-fitted predictor.
+
+    truths: ground truth of each day at references 1…102 (computed here if not given)."""
     pool = Pool()
     if folds == 1:
         split = [np.arange(max(1, len(days) - HOLDOUT_DAYS), len(days))]
@@ -110,7 +112,8 @@ def out_of_fold(name: str, config: dict, household: Household, days: list[Day], 
         for i in held:
             refs = reference_ticks(days[i].n_ticks)
             rel = model.predict_day(household, masked[i], refs)
-            pool.add(rel.prob, rel.dest, ground_truth(household, days[i], refs))
+            truth = truths[i] if truths is not None else ground_truth(household, days[i], refs)
+            pool.add(rel.prob, rel.dest, truth)
     return pool, (model if folds == 1 else None)
 
 
@@ -126,10 +129,11 @@ def fit_tuned(name: str, household: Household, train_days: list[Day], availabili
     folds = min(folds, len(train_days))
     start = time.perf_counter()
     masked = mask_days(household, train_days, availability, seed, stream="train")
+    truths = [ground_truth(household, d, reference_ticks(d.n_ticks)) for d in train_days]
     best = None
     trials = []
     for config in grid(cls, fixed):
-        pool, holdout_model = out_of_fold(name, config, household, train_days, masked, folds)
+        pool, holdout_model = out_of_fold(name, config, household, train_days, masked, folds, truths)
         thresholds, cv_f1 = pool.thresholds()
         trials.append((config, float(cv_f1[HEADLINE_WINDOW - 1])))
         if best is None or cv_f1[HEADLINE_WINDOW - 1] > best[2][HEADLINE_WINDOW - 1]:

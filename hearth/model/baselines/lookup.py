@@ -35,25 +35,29 @@ class Lookup(Predictor):
         self.states: States | None = None
 
     def fit(self, household: Household, train_days: list[Day], val_days: list[Day]) -> None:
+        key = (household, self.label, self.use_activity, self.k)
+        cached = _CACHE.get(key, train_days)
+        if cached is None:
+            cached = _CACHE.put(key, train_days, self._tables(household, train_days))
+        self.states, self.total, self.moves, self.total_all, self.moves_all = cached
+
+    def _tables(self, household: Household, train_days: list[Day]):
         s = training_samples(household, train_days, self.label)
         N, T, A = household.n_nodes, household.n_ticks, len(household.activities)
         st = States(N, s["m"] * N + s["l"],
                     ((s["m"] * N + s["l"])[:, None] * N + s["dest"])[s["dest"] != NO_MOVE])
-        self.states = st
         K, J = len(st.states), len(st.moves)
         k_idx, _ = st.state_of(s["m"] * N + s["l"])
         a = s["a"] if self.use_activity else np.zeros_like(s["a"])
         A = A if self.use_activity else 1
         total = np.bincount((k_idx * T + s["t"]) * A + a, minlength=K * T * A).reshape(K, T, A)
-        moved = s["dest"] != NO_MOVE  # (n, W)
-        n_idx, w_idx = np.nonzero(moved)
-        j_idx = np.searchsorted(st.moves, (k_idx[n_idx] * 0 + st.states[k_idx[n_idx]]) * N + s["dest"][n_idx, w_idx])
+        n_idx, w_idx = np.nonzero(s["dest"] != NO_MOVE)  # (sample, window) pairs with a move
+        j_idx = np.searchsorted(st.moves, st.states[k_idx[n_idx]] * N + s["dest"][n_idx, w_idx])
         flat = ((j_idx * WINDOWS + w_idx) * T + s["t"][n_idx]) * A + a[n_idx]
         moves = np.bincount(flat, minlength=J * WINDOWS * T * A).reshape(J, WINDOWS, T, A)
-        self.total = window_sum(total.astype(np.float32), self.k, axis=1)  # (K, T, A)
-        self.moves = window_sum(moves.astype(np.float32), self.k, axis=2)  # (J, W, T, A)
-        self.total_all = self.total.sum(axis=2)  # (K, T)
-        self.moves_all = self.moves.sum(axis=3)  # (J, W, T)
+        total = window_sum(total.astype(np.float32), self.k, axis=1)  # (K, T, A)
+        moves = window_sum(moves.astype(np.float32), self.k, axis=2)  # (J, W, T, A)
+        return st, total, moves, total.sum(axis=2), moves.sum(axis=3)
 
     def predict_day(self, household: Household, day: Day, refs: np.ndarray) -> Relocations:
         refs = np.asarray(refs)
@@ -67,23 +71,47 @@ class Lookup(Predictor):
         k_idx, found = st.state_of(m * st.N + cur)
         t = np.broadcast_to(refs[:, None], (R, M))
         a = np.broadcast_to(context_label(household, day, refs, self.label)[:, None], (R, M)) if self.use_activity else np.zeros((R, M), int)
-        n_all = self.total_all[k_idx, t]  # (R, M)
-        n_a = self.total[k_idx, t, a]
-        best_p = np.zeros((R, WINDOWS, M))
-        best_d = out.dest.copy()
+        q = np.flatnonzero((found & (st.n_moves[k_idx] > 0)).ravel())  # queries with any known move
+        kq, tq, aq = k_idx.ravel()[q], t.ravel()[q], a.ravel()[q]
+        n_all = self.total_all[kq, tq][:, None] + self.prior  # (Q, 1)
+        n_a = self.total[kq, tq, aq][:, None] + self.backoff + self.prior
+        best_p, best_d = np.zeros((len(q), WINDOWS)), np.zeros((len(q), WINDOWS), np.int64)
         for j in range(st.max_moves):
-            ok = found & (j < st.n_moves[k_idx])
-            jj = np.where(ok, st.first_move[k_idx] + j, 0)
-            for w in range(WINDOWS):
-                c_all = self.moves_all[jj, w, t]
-                p_all = np.divide(c_all, n_all + self.prior, out=np.zeros_like(c_all), where=n_all + self.prior > 0)
-                if self.use_activity:
-                    c_a = self.moves[jj, w, t, a]
-                    p = (c_a + self.backoff * p_all) / (n_a + self.backoff + self.prior)
-                else:
-                    p = p_all
-                p = np.where(ok, p, 0.0)
-                better = p > best_p[:, w]
-                best_p[:, w] = np.where(better, p, best_p[:, w])
-                best_d[:, w] = np.where(better, st.move_dest[jj], best_d[:, w])
+            ok = j < st.n_moves[kq]
+            jj = np.where(ok, st.first_move[kq] + j, 0)
+            c_all = self.moves_all[jj, :, tq]  # (Q, W)
+            p = np.divide(c_all, n_all, out=np.zeros_like(c_all), where=n_all > 0)
+            if self.use_activity:
+                p = (self.moves[jj, :, tq, aq] + self.backoff * p) / n_a
+            p = np.where(ok[:, None], p, 0.0)
+            better = p > best_p
+            best_p = np.where(better, p, best_p)
+            best_d = np.where(better, st.move_dest[jj][:, None], best_d)
+        prob = np.zeros((R * M, WINDOWS))
+        dest = out.dest.transpose(0, 2, 1).reshape(R * M, WINDOWS).copy()
+        prob[q] = best_p
+        dest[q] = np.where(best_p > 0, best_d, dest[q])
+        best_p = prob.reshape(R, M, WINDOWS).transpose(0, 2, 1)
+        best_d = dest.reshape(R, M, WINDOWS).transpose(0, 2, 1)
         return Relocations(refs, best_d, best_p)
+
+
+class _TableCache:
+    """The last few count tables, so that cross-validation over backoff / prior (which only act at
+    prediction time) does not recount the same fold. A hit needs the very same day objects."""
+
+    def __init__(self, size: int = 10):
+        self.size, self.entries = size, []
+
+    def get(self, key, days):
+        for k, d, value in self.entries:
+            if k == key and len(d) == len(days) and all(a is b for a, b in zip(d, days)):
+                return value
+        return None
+
+    def put(self, key, days, value):
+        self.entries = [(key, list(days), value)] + self.entries[: self.size - 1]
+        return value
+
+
+_CACHE = _TableCache()
