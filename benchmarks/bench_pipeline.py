@@ -12,6 +12,8 @@ scene graph is published:
 
   .venv/bin/python benchmarks/bench_pipeline.py                      # lookup, 20 days of household A
   .venv/bin/python benchmarks/bench_pipeline.py --model markov --days 060,061 --plot latency.png
+  .venv/bin/python benchmarks/bench_pipeline.py --model slatepro --train-days 5 --days 060,061,062 \
+      --model-options '{"train_config": {"epochs": 1}}'    # inference cost of the neural model
 Target (issue 8): task ≤ 50 ms p99.
 """
 
@@ -83,7 +85,7 @@ def run(args) -> int:
         common = ["--router", ep, "--home", HOME, "--scene-graph-source", "sim", "--log-level", "WARNING"]
         pred = spawn_hearth(["run", "predictor", *common, "--household", str(folder), "--model", args.model,
                              "--train-folder", str(folder), "--train-days", str(args.train_days),
-                             "--log-level", "INFO"])
+                             "--model-options", args.model_options, "--log-level", "INFO"])
         procs.append(pred)
         wait_for_line(pred, f"model {args.model} installed", args.fit_timeout)
         ex = spawn_hearth(["run", "executor", *common, "--threshold", str(args.threshold), "--log-level", "INFO"])
@@ -189,6 +191,8 @@ def main(argv=None) -> int:
     p.add_argument("--data", default="../shared/homer_plus", help="HOMER+ folder with householdA/B/C")
     p.add_argument("--household", default="A", choices=["A", "B", "C"])
     p.add_argument("--model", default="lookup", help="predictor by registry name")
+    p.add_argument("--model-options", default="{}",
+                   help='model options (JSON), e.g. \'{"train_config": {"epochs": 1}}\' for a quick neural fit')
     p.add_argument("--train-days", type=int, default=45, help="days 000.. to fit on at predictor start")
     p.add_argument("--days", default=",".join(f"{d:03d}" for d in range(45, 65)),
                    help="comma-separated day names to replay (default 045..064: not fitted on)")

@@ -14,6 +14,7 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 
 from hearth.bus import keys
 from hearth.data import DataError, load_days, load_household
@@ -41,6 +42,8 @@ class PredictorServiceConfig(ServiceConfig):
     label_wait_s: float = option(0.25, "wall seconds to wait for the previous tick's label before predicting without it")
     min_publish_prob: float = option(0.05, "moves less likely than this are left out of a Prediction")
     scene_graph_source: str = option("mapping", "service whose hearth/<home>/<it>/scene_graph is the home's state")
+    compute_threads: int = option(1, "threads for the model's numeric work (torch intra-op); on a shared 2-core hub "
+                                     "1 is fastest: spinning workers made SLaTe-PRO 10-100x slower")
     state_dir: str = option("", "folder to keep observed days, the fitted model and today's log in, so a restart "
                                 "rejoins where it left off ('' = keep nothing)")
 
@@ -57,6 +60,9 @@ class PredictorService(Service):
             self.household = load_household(path.parent if path.name == "household.json" else path)
         except DataError as e:
             raise ConfigError(f"predictor household: {e}") from None
+        if cfg.compute_threads < 1:
+            raise ConfigError(f"predictor: compute_threads must be >= 1, got {cfg.compute_threads}")
+        torch.set_num_threads(cfg.compute_threads)  # process-wide; hearth.model has torch loaded already
         if cfg.model not in model_names():
             raise ConfigError(f"predictor: unknown model {cfg.model!r}; known: {', '.join(model_names())}")
         try:
