@@ -15,6 +15,7 @@ a whole day in <= 2 minutes on 2 cores.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -50,7 +51,7 @@ def run(args, hours: float | None = None) -> tuple[HomeSim, float, dict]:
     places = [h.nodes[n].name for n, p in sim.world.layout.pieces.items() if p.spec.kind != "flat"]
     end = sim.clock.end_seconds if hours is None else sim.clock.seconds + hours * 3600
     next_task, k, pending_return = sim.clock.seconds, 0, None
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     while not sim.done and sim.clock.seconds < end:
         now = sim.clock.seconds
         if not sim.robot.busy:
@@ -65,10 +66,12 @@ def run(args, hours: float | None = None) -> tuple[HomeSim, float, dict]:
                 next_task = now + args.tasks_every * 60
         sim.step()
     wall = time.perf_counter() - t0
+    summary_cpu = time.process_time() - c0
     tasks = list(sim.robot.tasks.values())
     summary = {"done": sum(t.status == TaskStatus.DONE for t in tasks),
                "failed": sum(t.status == TaskStatus.FAILED for t in tasks),
-               "reasons": sorted({t.reason for t in tasks if t.status == TaskStatus.FAILED})}
+               "reasons": sorted({t.reason for t in tasks if t.status == TaskStatus.FAILED}),
+               "cpu": summary_cpu}
     return sim, wall, summary
 
 
@@ -88,7 +91,8 @@ def main(argv=None) -> int:
     simulated = sim.clock.seconds - sim.h.start_minute * 60
     n = sim.counts
     print(f"household {sim.h.name} day {sim.day.name}: {simulated / 3600:.1f} h simulated in {wall:.1f} s wall "
-          f"({simulated / wall:.0f}x real time); target: 18 h in <= 120 s")
+          f"({simulated / wall:.0f}x real time), {summary['cpu']:.1f} s CPU (the wall time on an idle core); "
+          f"target: 18 h in <= 120 s; load average now {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"  steps {n['steps']}  scans {n['scans']}  frames {n['frames']}  raw labels {n['labels']}  "
           f"resident moves {n['moves']}  physics steps {sim.world.physics_steps}")
     print(f"  tasks done {summary['done']}  failed {summary['failed']}  driven {sim.robot.odometer:.0f} m"

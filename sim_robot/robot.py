@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import pybullet as pb
 
+from .catalog import object_size
 from .navigation import Grid, NoPath, approach_point
 from .world import World
 
@@ -289,7 +290,7 @@ class Robot:
             if reason:
                 self._fail(t, now_s, reason)
                 return budget
-            t.phase, self._target_root = "to_object", w.root_of(t.obj)
+            t.phase = "to_object"
             return budget
         if t.phase == "to_object":
             d, r, budget = self._drive(budget)
@@ -316,7 +317,6 @@ class Robot:
             t.phase = "finish" if t.kind == "pick" else "plan_dest"
             return budget - used
         if t.phase == "plan_dest":
-            from .catalog import object_size
             spot = w._free_spot(t.dest, object_size(self.h.nodes[t.obj].cls), exclude=t.obj)
             if spot is None:
                 self._fail(t, now_s, f"no room on {self.h.nodes[t.dest].name}")

@@ -25,7 +25,7 @@ log = logging.getLogger(__name__)
 HELD = -1  # scene_graph() parent of an object in the robot's gripper
 NO_SUPPORT = -2  # scene_graph() parent of an object resting on nothing known
 PHYSICS_HZ = 120
-SETTLE_S = 2.5  # physics keeps stepping this long after something was woken (then all sleeps)
+SETTLE_S = 1.0  # physics keeps stepping this long after something was put down (then it sleeps)
 COMPOUND_MAX = 12  # boxes per compound body (pybullet 3.2.7 segfaults on visual arrays above ~16)
 SUPPORT_TOL = 0.04  # an object rests on a surface if its bottom is within this of the surface
 
