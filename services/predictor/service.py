@@ -6,8 +6,11 @@ separate (spawned) process so that the bus thread keeps its latency while a mode
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -93,8 +96,11 @@ class PredictorService(Service):
             for _, timer in self._pending.values():
                 timer.cancel()
             self._pending.clear()
-        if self._pool is not None:
+        if self._pool is not None:  # a fit still running is abandoned: end its worker, do not wait for it
+            workers = list((getattr(self._pool, "_processes", None) or {}).values())
             self._pool.shutdown(wait=False, cancel_futures=True)
+            for w in workers:
+                w.terminate()
 
     def detail(self) -> str:
         return f"{self.logic.phase}, model {self.logic.model_name or self.config.model}, {len(self.logic.days)} days"
@@ -110,12 +116,15 @@ class PredictorService(Service):
     def _start_training(self, job: TrainJob) -> None:
         if self._pool is None:  # spawn: a forked child of a zenoh process hangs (FACTS.md)
             self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=os.nice, initargs=(10,))
+                                             initializer=_training_worker)
         self.counters["fits_started"] += 1
         self._pool.submit(job).add_done_callback(self._trained)
 
     def _trained(self, future: Future) -> None:
         with self._lock:
+            if self._pool is not None:  # fits are rare: let the idle worker process go
+                self._pool.shutdown(wait=False)
+                self._pool = None
             if future.cancelled():
                 return
             error = future.exception()
@@ -221,6 +230,17 @@ class PredictorService(Service):
         del out.windows[:]
         out.windows.extend(w for w in msg.windows if w.window in set(req.windows))
         return out
+
+
+def _training_worker() -> None:
+    """In the fitting process: lower priority, and die with the service (a SIGKILLed service must
+    not leave an orphaned fit behind; Linux PR_SET_PDEATHSIG, elsewhere only the nice)."""
+    os.nice(10)
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
 
 
 def to_message(pred: TickPrediction, stamp_ns: int, header) -> Prediction:
