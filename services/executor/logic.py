@@ -202,7 +202,8 @@ class ExecutorLogic:
         return counts.most_common(1)[0][0] if counts else None
 
     def _return_target(self, obj: str, before: str) -> str:
-        """Back to where it was before, unless that was only a stopover away from its usual place."""
+        """Its usual place: where it was before the fetch, unless that was only a stopover (e.g. the
+        table it was left on); `before` while no usual place is known yet."""
         usual = self.usual_place(obj)
         return before if usual is None else usual
 
