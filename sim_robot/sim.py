@@ -106,13 +106,13 @@ class HomeSim:
     def step(self) -> StepOutput:
         c, now, tm, clock = self.c, self.clock.seconds, self.timing, time.perf_counter
         t0 = clock()
-        moves = self.resident.update(now)
+        self.clock.advance(c.step_s)
+        now = self.clock.seconds
+        moves = self.resident.update(now)  # every move due by now, so a tick's scene is complete
         t1 = clock()
         self.robot.updates = []
         dist, rot = self.robot.update(now, c.step_s)
         t2 = clock()
-        self.clock.advance(c.step_s)
-        now = self.clock.seconds
         self.world.step_physics(now, c.step_s)
         t3 = clock()
         tm["resident"] += t1 - t0

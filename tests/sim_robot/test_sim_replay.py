@@ -53,3 +53,21 @@ def test_moves_happen_inside_the_interval_before_their_tick():
             assert day.minutes[k - 1] * 60 < t <= day.minutes[k] * 60
     finally:
         world.close()
+
+
+def test_homesim_ground_truth_follows_the_day_while_the_robot_parks(homer_folder):
+    from sim_robot.sim import HomeSim, SimConfig
+    sim = HomeSim.from_folder(homer_folder("B"), "004", SimConfig(step_s=5.0, spread_moves=False))
+    try:
+        truths = []
+        while sim.clock.minute < 9 * 60:
+            out = sim.step()
+            if out.truth is not None:
+                truths.append(out.truth)
+        mov = sim.h.movable
+        assert [t.tick for t in truths] == list(range(1, 19))
+        for t in truths:  # moves due exactly at the tick (spread off) are in that tick's scene
+            assert np.array_equal(t.parents[mov], sim.day.location[t.tick][mov]), t.tick
+        assert sim.counts["moves"] == int((sim.day.location[1:19, mov] != sim.day.location[:18, mov]).sum())
+    finally:
+        sim.close()
