@@ -32,6 +32,7 @@ from sim_robot.sim import HomeSim, SimConfig  # noqa: E402
 
 def build(args) -> HomeSim:
     cfg = SimConfig(seed=args.seed, step_s=args.step)
+    cfg.camera.segmentation = not args.no_segmentation
     if args.sense_every_step:
         cfg.lidar_period_s = cfg.camera_period_s = cfg.parked_lidar_period_s = cfg.parked_camera_period_s = args.step
     if args.household:
@@ -83,6 +84,7 @@ def main(argv=None) -> int:
     p.add_argument("--step", type=float, default=1.0, help="household seconds per step (default 1)")
     p.add_argument("--tasks-every", type=float, default=20.0, help="minutes between fetch tasks (0: none)")
     p.add_argument("--sense-every-step", action="store_true", help="lidar and camera at every step")
+    p.add_argument("--no-segmentation", action="store_true", help="camera without the body-id image (as the bridge runs)")
     p.add_argument("--hours", type=float, default=None, help="simulate only this many hours from 06:00")
     p.add_argument("--check-determinism", action="store_true", help="run twice and compare the results")
     args = p.parse_args(argv)

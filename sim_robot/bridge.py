@@ -45,7 +45,7 @@ from hearth.runtime import ConfigError, Service, ServiceConfig, option, resolve_
 from .activity_standin import ActivityStandInConfig
 from .clock import ClockConfig
 from .robot import TaskStatus as SimTaskStatus
-from .sensors import yaw_matrix
+from .sensors import CameraConfig, yaw_matrix
 from .sim import HomeSim, SimConfig, StepOutput
 
 ACTIONS = {TaskAction.TASK_ACTION_PICK: "pick", TaskAction.TASK_ACTION_PLACE: "place",
@@ -291,7 +291,7 @@ def _quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
 
 
 def _build_sim(c: SimServiceConfig) -> HomeSim:
-    cfg = SimConfig(seed=c.seed, step_s=c.step_s,
+    cfg = SimConfig(seed=c.seed, step_s=c.step_s, camera=CameraConfig(segmentation=False),  # not published
                     activity=ActivityStandInConfig(c.activity_accuracy, c.activity_availability, c.activity_period_s,
                                                    seed=c.seed),
                     clock=ClockConfig(date=c.date, speed=c.speed or None))

@@ -18,8 +18,8 @@ from .room_cameras import RoomCamera
 from .world import World
 
 # TinyRenderer's default light gives each face of an axis-aligned box one of these brightness
-# factors (top, and the two side orientations it lights); measured, see tests/sim_robot.
-SHADES = (0.6, 0.75, 0.94)
+# factors (the top, and three side orientations); measured, and checked by tests/services/mapping.
+SHADES = (0.595, 0.685, 0.745, 0.935)
 
 
 def home_map(world: World, lidar_height: float, cameras: list[RoomCamera] = ()) -> dict:

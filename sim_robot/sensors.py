@@ -81,6 +81,7 @@ class CameraConfig:
     far: float = 8.0
     mount_xyz: tuple[float, float, float] = (0.12, 0.0, 1.1)  # in the base frame
     pitch_deg: float = -30.0  # negative looks down
+    segmentation: bool = True  # render the body-id image too (ground truth for detectors; ~25 % dearer)
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ class Frame:
     stamp_s: float
     rgb: np.ndarray  # (H, W, 3) uint8
     depth: np.ndarray  # (H, W) float32 metres along the optical axis (far where nothing)
-    segmentation: np.ndarray  # (H, W) int32 pybullet body id, -1 for nothing (ground truth for scoring)
+    segmentation: np.ndarray | None  # (H, W) int32 pybullet body id, -1 for nothing (ground truth); None if off
     intrinsics: Intrinsics
     T_base_cam: np.ndarray  # (4, 4) camera optical frame in the base frame (fixed mount)
     T_world_cam: np.ndarray  # (4, 4) camera optical frame in the world (ground truth, for scoring)
@@ -133,12 +134,16 @@ class Camera:
         up = -T[:3, 1]
         view = self.p.computeViewMatrix(eye.tolist(), target.tolist(), up.tolist())
         _, _, rgba, zbuf, seg = self.p.getCameraImage(c.width, c.height, view, self.proj,
-                                                      renderer=pb.ER_TINY_RENDERER)
+                                                      renderer=pb.ER_TINY_RENDERER,
+                                                      flags=0 if c.segmentation else pb.ER_NO_SEGMENTATION_MASK)
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(c.height, c.width, 4)
         zbuf = np.asarray(zbuf, dtype=np.float32).reshape(c.height, c.width)
         depth = c.far * c.near / (c.far - (c.far - c.near) * zbuf)
-        seg = np.asarray(seg, dtype=np.int32).reshape(c.height, c.width)
-        seg = np.where(seg < 0, -1, seg & ((1 << 24) - 1))
+        if c.segmentation:
+            seg = np.asarray(seg, dtype=np.int32).reshape(c.height, c.width)
+            seg = np.where(seg < 0, -1, seg & ((1 << 24) - 1))
+        else:
+            seg = None
         return Frame(stamp_s, rgba[..., :3].copy(), depth.astype(np.float32), seg, self.intrinsics, self.T_base_cam, T)
 
 
