@@ -45,6 +45,7 @@ class PredictorConfig:
     val_days: int = 1  # of those, the most recent ones held out as validation (early stopping)
     retrain_every_days: int = 0  # refit after this many further days; 0 = fit once
     keep_days: int = 60  # most recent observed days kept for (re)training
+    tune: bool = True  # settings + per-window thresholds by cross-validation on the fitting days (cheap models)
     min_publish_prob: float = 0.05  # moves less likely than this are left out of the published prediction
     top_activities: int = 5  # next-activity entries published (most likely first)
 
@@ -171,9 +172,18 @@ class TrainJob:
     household: Household
     train_days: list[Day]
     val_days: list[Day]
+    tune: bool = False
 
     def __call__(self) -> Predictor:
         predictor = build(self.model, **self.options)
+        days = self.train_days + self.val_days
+        # Cheap models: settings and thresholds by k-fold cross-validation over all the fitting days
+        # (the evaluator's routine). Costly ones (cv_folds = 1: stot, slatepro) tune their thresholds
+        # on the validation days inside fit() already.
+        if self.tune and getattr(predictor, "cv_folds", 5) > 1 and len(days) >= 2:
+            from hearth.eval.tuning import fit_tuned
+
+            return fit_tuned(self.model, self.household, days, fixed=self.options or None).predictor
         predictor.fit(self.household, self.train_days, self.val_days)
         return predictor
 
@@ -363,7 +373,7 @@ class PredictorLogic:
         n_val = min(self.config.val_days, len(days) - 1)
         self._training = True
         return TrainJob(self.config.model, dict(self.config.model_options), self.household,
-                        days[: len(days) - n_val], days[len(days) - n_val:])
+                        days[: len(days) - n_val], days[len(days) - n_val:], tune=self.config.tune)
 
     def install(self, model: Predictor) -> None:
         """Swap in a fitted model (from a TrainJob or a checkpoint); the next prediction uses it."""

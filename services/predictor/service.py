@@ -44,6 +44,8 @@ class PredictorServiceConfig(ServiceConfig):
     retrain_every_days: int = option(0, "refit after this many more observed days (0 = never)")
     label_wait_s: float = option(0.25, "wall seconds to wait for the previous tick's label before predicting without it")
     min_publish_prob: float = option(0.05, "moves less likely than this are left out of a Prediction")
+    tune: bool = option(True, "choose the model's settings and thresholds by cross-validation on the fitting "
+                              "days (baselines; stot/slatepro tune thresholds on their validation days anyway)")
     scene_graph_source: str = option("mapping", "service whose hearth/<home>/<it>/scene_graph is the home's state")
     compute_threads: int = option(1, "threads for the model's numeric work (torch intra-op); on a shared 2-core hub "
                                      "1 is fastest: spinning workers made SLaTe-PRO 10-100x slower")
@@ -72,7 +74,7 @@ class PredictorService(Service):
             self.logic = PredictorLogic(self.household, PredictorConfig(
                 model=cfg.model, model_options=dict(cfg.model_options), checkpoint=cfg.checkpoint,
                 observe_days=cfg.observe_days, val_days=cfg.val_days, retrain_every_days=cfg.retrain_every_days,
-                min_publish_prob=cfg.min_publish_prob),
+                min_publish_prob=cfg.min_publish_prob, tune=cfg.tune),
                 store=StateStore(resolve_path(cfg.state_dir)) if cfg.state_dir else None)
         except (RuntimeError, OSError, ValueError) as e:  # includes the checkpoint loader's own errors
             raise ConfigError(f"predictor checkpoint {cfg.checkpoint!r}: {e}") from None

@@ -29,7 +29,7 @@ def test_scene_graph_and_label_in_prediction_and_task_out(zenoh_router, hearth_p
     home, ep = "pipe", zenoh_router.endpoint
     common = ["--router", ep, "--home", home, "--scene-graph-source", "sim"]
     pred = hearth_process(["run", "predictor", *common, "--household", HOMER_A, "--model", "lookup",
-                           "--train-folder", HOMER_A, "--train-days", "20"])
+                           "--train-folder", HOMER_A, "--train-days", "20", "--tune", "false"])
     ex = hearth_process(["run", "executor", *common, "--threshold", "0.4"])
     pred.wait_for("model lookup installed", timeout=60)
     ex.wait_for("executor ready")
@@ -105,7 +105,7 @@ def test_killed_predictor_rejoins_from_its_state(zenoh_router, hearth_process, t
     day = load_days(HOMER_A, h, names=["062"])[0]
     home, ep = "restart", zenoh_router.endpoint
     args = ["run", "predictor", "--router", ep, "--home", home, "--scene-graph-source", "sim", "--household",
-            HOMER_A, "--model", "lookup", "--train-folder", HOMER_A, "--train-days", "10",
+            HOMER_A, "--model", "lookup", "--train-folder", HOMER_A, "--train-days", "10", "--tune", "false",
             "--state-dir", str(tmp_path)]
     first = hearth_process(args)
     first.wait_for("model lookup installed", timeout=60)

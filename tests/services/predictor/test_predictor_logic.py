@@ -75,7 +75,7 @@ def test_partial_day_ignores_observations_of_the_future():
 
 def test_predictions_identical_when_the_future_is_perturbed(homer_a):
     h, days = homer_a
-    cfg = PredictorConfig(model="lookup", observe_days=4, val_days=1)
+    cfg = PredictorConfig(model="lookup", observe_days=4, val_days=1, tune=False)
     logic = PredictorLogic(h, cfg)
     for i, d in enumerate(days[:4]):
         logic.observe_day(i, d)
@@ -128,8 +128,10 @@ def test_observation_then_fit_then_prediction_every_tick(homer_a):
     assert job is not None and logic.phase == "training"
     assert [d.name for d in job.train_days] == ["000", "001"] and [d.name for d in job.val_days] == ["002"]
     assert logic.train_job() is None  # one at a time
+    assert job.tune  # settings and thresholds by cross-validation over the 3 days, as the evaluator does
     logic.install(job())
     assert logic.phase == "assisting" and logic.model_name == "lookup"
+    assert not np.allclose(logic.model.thresholds, 0.5)  # tuned, not the interface's default
     day = days[3]
     preds = []
     for k in range(h.n_ticks):
@@ -153,7 +155,7 @@ def test_models_are_swapped_by_name(homer_a):
     h, days = homer_a
     made = {}
     for name in ("persistence", "lookup"):
-        logic = PredictorLogic(h, PredictorConfig(model=name, observe_days=3))
+        logic = PredictorLogic(h, PredictorConfig(model=name, observe_days=3, tune=False))
         for i, d in enumerate(days[:3]):
             logic.observe_day(i, d)
         logic.fit_now()
@@ -188,7 +190,7 @@ def test_a_restart_rejoins_with_its_days_model_and_the_day_in_progress(homer_a, 
     from services.predictor.state import StateStore
 
     h, days = homer_a
-    cfg = PredictorConfig(model="lookup", observe_days=2)
+    cfg = PredictorConfig(model="lookup", observe_days=2, tune=False)
     first = PredictorLogic(h, cfg, store=StateStore(tmp_path))
     for i, d in enumerate(days[:2]):
         first.observe_day(100 + i, d)
