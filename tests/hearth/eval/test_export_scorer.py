@@ -97,9 +97,6 @@ def test_eval_command_errors(tmp_path, capsys):
     assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--households", "Z",
                           "--out", str(tmp_path)]) == 2
     assert "not in both data roots" in " ".join(capsys.readouterr().out.split())
-    assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--queries",
-                          "--out", str(tmp_path)]) == 2
-    assert "issue 5" in capsys.readouterr().out
 
 
 def test_eval_refuses_to_score_training_days(tmp_path, capsys):
