@@ -53,3 +53,8 @@ cloud_services:
     subscribes: [hearth/<home>/*/scene_graph, hearth/<home>/activity/label]
     publishes: [hearth/<home>/predictor/prediction]
     serves: [hearth/<home>/predictor/predict]
+  # Dashboards and evaluation in the cloud: hear what the link lets through, say nothing.
+  monitor:
+    subscribes: [hearth/<home>/activity/label, hearth/<home>/*/scene_graph, hearth/<home>/predictor/prediction,
+                 hearth/<home>/*/health]
+    watches: [hearth/<home>/alive/*]
