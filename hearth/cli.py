@@ -20,6 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "audit": ("hearth.commands.audit", "inspect, verify, recover, export and replay MCAP recordings"),
     "generate": ("hearth.commands.generate", "sample days of a household routine (built-in or given) into a HOMER+-format folder"),
     "score": ("hearth.commands.score", "recount an exported prediction file against the ground truth"),
+    "ask": ("hearth.commands.ask", "answer the home's questions at a terminal (dialogue service, answerer terminal)"),
 }
 
 USAGE = """usage: hearth <command> [options]

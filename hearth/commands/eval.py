@@ -44,10 +44,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--consistency", choices=["least_consistent", "most_frequent"], default="least_consistent",
                    help="how an object gets its consistency group: the least consistent activity it moves during "
                         "on training days (EVALUATION.md, default) or the one it moves during most often")
-    p.add_argument("--queries", action="store_true", help="interactive mode with one question per reference")
+    p.add_argument("--queries", action="store_true", help="interactive mode: at most one question per reference, "
+                   "answered by the oracle (hearth.eval.query_report)")
     p.add_argument("--export", type=Path, help="JSON-lines export file (default OUT/predictions.jsonl; "
                    "with several availabilities _aP is added before the suffix)")
     p.add_argument("--out", type=Path, default=Path("runs/eval"), help="output folder (default runs/eval)")
+    from hearth.eval import query_report
+
+    query_report.add_arguments(p)
     return p
 
 
@@ -112,9 +116,6 @@ def main(argv: list[str]) -> int:
     from rich.progress import Progress
 
     console = Console()
-    if args.queries:
-        console.print("[red]hearth eval --queries: not yet implemented (issue 5)[/]")
-        return 2
     try:
         train_folders, test_folders = data_folders(args.train), data_folders(args.test)
         wanted = args.households.split(",") if args.households else sorted(test_folders)
@@ -146,6 +147,10 @@ def main(argv: list[str]) -> int:
         console.print(f"[red]hearth eval: {e}[/]")
         return 2
 
+    if args.queries:
+        from hearth.eval import query_report
+
+        return query_report.run(args, data, lambda h, train, p: _fitted(args, h, train, p, console), console)
     args.out.mkdir(parents=True, exist_ok=True)
     results = {"model": args.model, "seed": args.seed, "consistency_rule": args.consistency,
                "train_days": args.train_days, "test_days": {h: [d.name for d in t] for h, (_, _, t) in data.items()},

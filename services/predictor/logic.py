@@ -13,8 +13,9 @@ and encodes `TickPrediction` back. Two phases:
   `activity[0..r-1]` are real; every later tick repeats `location[r]` and reads `unknown`, so the
   model cannot see the future (EVALUATION.md "what may be seen").
 
-Questions to the resident: `QuestionPolicy` is the extension point for hearth.queries (issue 5). With
-no policy set (the default) the predictor never asks; nothing here pretends to.
+Questions to the resident: `QuestionPolicy` is the extension point for hearth.queries (issue 5); the
+service sets `hearth.queries.Asker` when its `questions` option is given. With no policy set (the
+default) the predictor never asks.
 """
 
 from __future__ import annotations
@@ -418,6 +419,23 @@ class PredictorLogic:
         question = None
         if self.questions is not None:
             question = self.questions.choose(self.model, self.household, partial, tick, rel)
+        return self._to_prediction(day, tick, rel, question)
+
+    def answered(self, day: int, tick: int, question: Question, answer: str) -> TickPrediction | None:
+        """The prediction at `tick` given the resident's answer to `question` (hearth.queries); None
+        when it cannot be used (no policy, another day by now, an answer that cannot be read): the
+        prediction already published stands."""
+        if self.questions is None or self.model is None or self.log is None or self.log.day != day:
+            return None
+        partial = self.log.partial(tick)
+        try:
+            rel = self.questions.condition(self.model, self.household, partial, tick, question, answer)
+        except Exception as e:  # conditioning must never take the predictor down
+            log.warning("conditioning on answer %r to %r failed: %s", answer, question.text, e)
+            return None
+        if rel is None:
+            log.info("answer %r to %r not usable: prediction kept", answer, question.text)
+            return None
         return self._to_prediction(day, tick, rel, question)
 
     def _to_prediction(self, day: int, tick: int, rel: Relocations, question: Question | None) -> TickPrediction:

@@ -49,6 +49,9 @@ class PredictorServiceConfig(ServiceConfig):
     scene_graph_source: str = option("mapping", "service whose hearth/<home>/<it>/scene_graph is the home's state")
     compute_threads: int = option(1, "threads for the model's numeric work (torch intra-op); on a shared 2-core hub "
                                      "1 is fastest: spinning workers made SLaTe-PRO 10-100x slower")
+    questions: dict = option({}, "ask the resident (hearth.queries, through the dialogue service) with these "
+                                 "QueryConfig options, e.g. {\"threshold\": 1.0, \"daily_budget\": 20}; {} = never ask")
+    ask_timeout_s: float = option(35.0, "wall seconds to wait for the dialogue service's answer")
     state_dir: str = option("", "folder to keep observed days, the fitted model and today's log in, so a restart "
                                 "rejoins where it left off ('' = keep nothing)")
 
@@ -78,6 +81,13 @@ class PredictorService(Service):
                 store=StateStore(resolve_path(cfg.state_dir)) if cfg.state_dir else None)
         except (RuntimeError, OSError, ValueError) as e:  # includes the checkpoint loader's own errors
             raise ConfigError(f"predictor checkpoint {cfg.checkpoint!r}: {e}") from None
+        if cfg.questions:
+            from services.dialogue.asking import asker
+
+            try:
+                self.logic.questions = asker(self.household, dict(cfg.questions))
+            except (TypeError, ValueError) as e:
+                raise ConfigError(f"predictor questions: {e}") from None
 
     def start(self) -> None:
         cfg = self.config
@@ -218,6 +228,11 @@ class PredictorService(Service):
         self._latest = (msg, pred)
         self._out.put(msg)
         self.counters["predictions"] += 1
+        if pred.question is not None:
+            self.counters["questions_chosen"] += 1
+            from services.dialogue.asking import ask_in_background
+
+            ask_in_background(self, pred, stamp_of(self.household, day, tick))
 
     def on_request(self, req: PredictionRequest) -> Prediction:
         with self._lock:
