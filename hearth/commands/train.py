@@ -36,8 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--train-days", default="000-059", help="training days (default 000-059)")
     p.add_argument("--holdout", type=int, default=6, help="last N training days held out for early stopping (default 6)")
     p.add_argument("--config", help="JSON object of model options, e.g. '{\"d_latent\": 16}'")
-    p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
-    p.add_argument("--max-minutes", type=float, help="wall-clock budget for training (default 9)")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: faster than 2 on 2 busy cores)")
+    p.add_argument("--max-minutes", type=float, help="wall-clock budget for training (default none; a budget makes the result depend on machine load)")
     p.add_argument("--out", required=True, type=Path, help="output folder: MODEL_HOUSEHOLD.pt and MODEL_HOUSEHOLD.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -92,10 +92,13 @@ def main(argv: list[str]) -> int:
     path = model.save(args.out / f"{stem}.pt")
     summary = {"model": args.model, "household": household.name, "seconds": round(seconds, 1),
                "best_epoch": model.summary["best_epoch"], "holdout_f1": round(model.summary["best_val_f1"], 4),
+               "network_holdout_f1": round(model.summary["network_val_f1"], 4), "blend": model.blend,
+               "blend_trials": model.summary["blend_trials"], "peak_rss_mb": round(model.summary["peak_rss_mb"]),
                "thresholds": [round(float(t), 4) for t in model.thresholds], "config": model.config.to_dict(),
                "train_config": model.train_config.to_dict(), "history": model.summary["history"]}
     (args.out / f"{stem}.json").write_text(json.dumps(summary, indent=1))
-    console.print(f"best epoch {summary['best_epoch']}, hold-out F1@30min {summary['holdout_f1']:.3f}, "
+    console.print(f"best epoch {summary['best_epoch']}, hold-out F1@30min {summary['holdout_f1']:.3f} "
+                  f"(network alone {summary['network_holdout_f1']:.3f}, prior blend {model.blend:g}), "
                   f"{seconds:.0f} s; wrote {path} ({path.stat().st_size / 1024:.0f} KiB) and {stem}.json")
     return 0
 

@@ -214,9 +214,13 @@ class DayTensors:
     def prior(self) -> torch.Tensor:
         """(T, W, M, 4(S+1)): [time marg, time first, act marg, act first], each [log p (S), log(1+n)],
         the last-activity ones blanked where activity[t-1] is not observed."""
-        known = torch.cat([torch.zeros(1, dtype=torch.bool), self.act[:-1] != 0])  # activity[t-1] seen
-        act = torch.where(known[:, None, None, None], self.prior_act_full, self.prior_blank)
-        return torch.cat([self.prior_time, act], -1)
+        return self.prior_at(torch.arange(self.loc.shape[0]))
+
+    def prior_at(self, ticks: torch.Tensor) -> torch.Tensor:
+        """`prior` at some ticks only (B, W, M, 4(S+1))."""
+        known = (self.act[(ticks - 1).clamp(min=0)] != 0) & (ticks > 0)  # activity[t-1] seen
+        act = torch.where(known[:, None, None, None], self.prior_act_full[ticks], self.prior_blank[ticks])
+        return torch.cat([self.prior_time[ticks], act], -1).float()
 
     def observe(self, observed: np.ndarray) -> "DayTensors":
         """The same day with other observed labels (masking); priors follow."""
@@ -250,8 +254,9 @@ def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndar
         act=torch.from_numpy(np.array(observed, dtype=np.int64)),
         minutes=torch.from_numpy(np.array(day.minutes, dtype=np.int64)),
         since_move=torch.from_numpy(since_last_move(day.location[:, vocab.movable])),
-        prior_time=torch.from_numpy(p_time), prior_act_full=torch.from_numpy(p_act),
-        prior_blank=torch.from_numpy(prior.blank(slot)),
+        # stored in half precision (log-probabilities and log-counts need no more): a third of the memory
+        prior_time=torch.from_numpy(p_time).half(), prior_act_full=torch.from_numpy(p_act).half(),
+        prior_blank=torch.from_numpy(prior.blank(slot)).half(),
         target_act=torch.from_numpy(np.array(day.activity, dtype=np.int64)),
         target_marg=torch.from_numpy(marg), target_first=torch.from_numpy(first),
     )

@@ -6,6 +6,7 @@ config; vocabulary, count priors, training, thresholds and checkpoints are share
 
 from __future__ import annotations
 
+import resource
 from dataclasses import fields
 from pathlib import Path
 from typing import ClassVar
@@ -43,6 +44,7 @@ class NeuralPredictor(Predictor):
         self.train_config = _from_dict(TrainConfig, train_config)
         self.progress = progress
         self.net = self.vocab = self.prior = None
+        self.blend = 0.0  # weight of the count priors' own distribution (chosen on hold-out days)
         self.summary: dict = {}
         if checkpoint:
             self._load_into(checkpoint)
@@ -59,7 +61,10 @@ class NeuralPredictor(Predictor):
         result = train(self.net, self.vocab, self.prior, household, train_days, val_days, self.train_config,
                        self.progress)
         self.thresholds = np.asarray(result["thresholds"], dtype=np.float64)
-        self.summary = {k: result[k] for k in ("best_epoch", "best_val_f1", "seconds")}
+        self.blend = float(result["blend"])
+        self.summary = {k: result[k] for k in ("best_epoch", "best_val_f1", "network_val_f1", "blend_trials",
+                                               "seconds")}
+        self.summary["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
         self.summary["history"] = result["history"]
         self.summary["train_days"] = [d.name for d in train_days]
         self.summary["val_days"] = [d.name for d in val_days]
@@ -72,14 +77,14 @@ class NeuralPredictor(Predictor):
         self.vocab.check(household)
         dt = encode_day(self.vocab, self.prior, day)
         idle = household.activity_index.get("idle", 0)
-        return predict_tensors(self.net, self.vocab, dt, np.asarray(refs), idle)
+        return predict_tensors(self.net, self.vocab, dt, np.asarray(refs), idle, self.blend)
 
     # ---- checkpoints ----
     def save(self, path: str | Path) -> Path:
         return checkpoint.save(path, {
             "model": self.name, "config": self.config.to_dict(), "train_config": self.train_config.to_dict(),
             "vocab": self.vocab.to_dict(), "prior": self.prior.state_dict(), "state_dict": self.net.state_dict(),
-            "thresholds": self.thresholds, "summary": {k: v for k, v in self.summary.items() if k != "history"},
+            "thresholds": self.thresholds, "blend": self.blend, "summary": {k: v for k, v in self.summary.items() if k != "history"},
         })
 
     @classmethod
@@ -99,6 +104,7 @@ class NeuralPredictor(Predictor):
         self.net.load_state_dict(d["state_dict"])
         self.net.eval()
         self.thresholds = np.asarray(d["thresholds"], dtype=np.float64)
+        self.blend = float(d.get("blend", 0.0))
         self.summary = dict(d.get("summary", {}))
 
 

@@ -99,16 +99,23 @@ class SlatePro(nn.Module):
         assert z.shape == (B, self.cfg.d_latent)
         return z
 
-    def encode(self, dt: DayTensors) -> dict[str, torch.Tensor]:
-        """Latents z_t of every tick: object, activity (where the label is known) and fused."""
-        adj = F.one_hot(dt.loc, self.N).float()  # (T, N, N)
-        adj_prev = torch.cat([adj[:1], adj[:-1]])
-        z_obj = self.encode_objects(adj_prev, adj, dt.minutes)
-        last = torch.cat([torch.zeros(1, dtype=torch.long), dt.act[:-1]])  # activity[t-1]
-        known = (last != 0).float()[:, None]
-        z_act = self.act_emb(last)
+    def encode(self, dt: DayTensors, lo: int = 0, hi: int | None = None) -> dict[str, torch.Tensor]:
+        """Latents z_t of ticks lo … hi (default all; zero elsewhere): object, activity (where the
+        label is known) and fused."""
+        T = dt.loc.shape[0]
+        hi = T - 1 if hi is None else hi
+        adj = F.one_hot(dt.loc[max(lo - 1, 0):hi + 1], self.N).float()  # (T', N, N)
+        adj_prev = torch.cat([adj[:1], adj[:-1]]) if lo == 0 else adj[:-1]
+        adj = adj if lo == 0 else adj[1:]
+        z_obj = self.encode_objects(adj_prev, adj, dt.minutes[lo:hi + 1])
+        act = torch.cat([torch.zeros(1, dtype=torch.long), dt.act[:-1]])[lo:hi + 1]  # activity[t-1]
+        known = (act != 0).float()[:, None]
+        z_act = self.act_emb(act)
         z = (z_obj + known * z_act) / (1 + known)  # fusion: a missing label contributes nothing
-        return {"z": z, "z_obj": z_obj, "z_act": z_act, "known": known[:, 0]}
+        out = {"z": z, "z_obj": z_obj, "z_act": z_act, "known": known[:, 0]}
+        if lo > 0 or hi < T - 1:
+            out = {k: torch.zeros((T,) + v.shape[1:]).index_copy(0, torch.arange(lo, hi + 1), v) for k, v in out.items()}
+        return out
 
     # ---- latent dynamics ------------------------------------------------------------------------
     def dynamics(self, seq: torch.Tensor, minutes: torch.Tensor, pad: torch.Tensor) -> torch.Tensor:
@@ -156,7 +163,7 @@ class SlatePro(nn.Module):
         decoded graphs (soft, fed back)."""
         enc = self.encode(dt) if enc is None else enc
         z, B, H = enc["z"], len(starts), self.cfg.history
-        fixed, prior = self.fixed_adjacency(dt), dt.prior
+        fixed, prior = self.fixed_adjacency(dt), dt.prior_at(starts)
         # row b: latents z_{r-H+1} … z_r (padding before the day's start), then the predicted ones
         ticks = starts[:, None] + torch.arange(-H + 1, steps + 1)[None]  # (B, H + steps)
         pad = ticks < 0
@@ -170,7 +177,7 @@ class SlatePro(nn.Module):
             out = self.dynamics(seq, minutes, pad)
             zk = out[:, H + k - 2]  # (B, d): the prediction of z_{r+k}
             seq = torch.where((torch.arange(H + steps) == H + k - 1)[None, :, None], zk[:, None], seq)
-            lg, lf = self.decode(state, ref_state, fixed, zk, dt.minutes[starts] + 10 * k, k, prior[starts, k - 1],
+            lg, lf = self.decode(state, ref_state, fixed, zk, dt.minutes[starts] + 10 * k, k, prior[:, k - 1],
                                  dt.since_move[starts])
             state = lg.softmax(-1)  # the soft graph is fed back
             latents.append(zk), marg.append(lg), first.append(lf), act_logits.append(self.act_dec(zk))
@@ -180,7 +187,8 @@ class SlatePro(nn.Module):
     @torch.no_grad()
     def predict(self, dt: DayTensors, refs: torch.Tensor) -> dict[str, torch.Tensor]:
         """Probabilities at r+1 … r+W: "marg" and "first" (R, W, M, S), "act" (R, W, A)."""
-        out = self.rollout(dt, refs)
+        lo = max(int(refs.min()) - self.cfg.history + 1, 0)  # only the latents the rollout reads
+        out = self.rollout(dt, refs, enc=self.encode(dt, lo, int(refs.max())))
         return {"marg": out["marg"].softmax(-1), "first": out["first"].softmax(-1),
                 "act": out["act_logits"].softmax(-1)}
 

@@ -58,11 +58,11 @@ class Stot(nn.Module):
 
     def rollout(self, dt: DayTensors, starts: torch.Tensor, steps: int = WINDOWS) -> torch.Tensor:
         """(B, W, M, S) logits at r+1 … r+W, feeding the soft graph back with the future clock."""
-        fixed, prior = self.fixed_adjacency(dt), dt.prior
+        fixed, prior = self.fixed_adjacency(dt), dt.prior_at(starts)
         state = F.one_hot(dt.slot[starts], self.S).float()
         out = []
         for k in range(1, steps + 1):
-            lg = self.step(state, fixed, dt.minutes[starts] + 10 * (k - 1), prior[starts, k - 1])
+            lg = self.step(state, fixed, dt.minutes[starts] + 10 * (k - 1), prior[:, k - 1])
             state = lg.softmax(-1)
             out.append(lg)
         return torch.stack(out, 1)

@@ -29,16 +29,16 @@ HEADLINE_WINDOW = 3  # 30 minutes
 
 @dataclass
 class TrainConfig:
-    epochs: int = 40  # at most; early stopping usually ends sooner
+    epochs: int = 15  # at most; early stopping may end sooner
     lr: float = 2e-3
     weight_decay: float = 0.0
-    patience: int = 6  # epochs without a better validation F1 before stopping
+    patience: int = 5  # epochs without a better validation F1 before stopping
     seed: int = 0
     availability: float | None = None  # fixed label availability, or None: drawn per day per epoch
     val_availability: tuple = (0.0, 1.0)  # validation F1 is the mean over these
     grad_clip: float = 1.0
-    threads: int = 2
-    max_minutes: float = 9.0  # wall-clock budget; stops early with the best model so far
+    threads: int = 1  # on 2 shared cores one thread was 3x faster than two (no spinning workers)
+    max_minutes: float | None = None  # optional wall-clock budget (makes a run depend on machine load)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -52,14 +52,36 @@ def ground_truth_and_refs(household: Household, day: Day) -> tuple[np.ndarray, n
     return refs, ground_truth(household, day, refs)
 
 
-def predict_tensors(net: nn.Module, vocab: Vocabulary, dt: DayTensors, refs: np.ndarray, idle: int):
-    """Relocations (and next activity, where the network models labels) at every reference."""
+BLEND_GRID = (0.0, 0.2, 0.4, 0.6)
+
+
+def prior_probabilities(dt: DayTensors, refs: torch.Tensor, kind: int) -> torch.Tensor:
+    """(R, W, M, S) the count priors' own distribution (kind 0: location, 1: first move): the time
+    table's, averaged with the last-activity table's where that label is observed."""
+    S = dt.prior_time.shape[-1] // 2 - 1
+    blocks = dt.prior_at(refs).unflatten(-1, (4, S + 1))[..., :S].exp()  # (R, W, M, 4, S)
+    time, act = blocks[..., kind, :], blocks[..., 2 + kind, :]
+    known = (dt.act[refs - 1] != 0)[:, None, None, None]
+    p = torch.where(known, (time + act) / 2, time)
+    return p / p.sum(-1, keepdim=True)
+
+
+def predict_tensors(net: nn.Module, vocab: Vocabulary, dt: DayTensors, refs: np.ndarray, idle: int,
+                    blend: float = 0.0):
+    """Relocations (and next activity, where the network models labels) at every reference.
+
+    `blend` > 0 mixes the network's distribution with the count priors' (an ensemble with a lookup
+    table; the weight is chosen on the hold-out days)."""
     refs_t = torch.as_tensor(refs, dtype=torch.long)
     out = net.predict(dt, refs_t)
     nxt = next_activity(out["act"], dt.act[refs_t - 1], idle) if "act" in out else None
-    if net.cfg.relocation == "first_move":
-        return first_move_relocations(out["first"], dt.slot[refs_t], vocab.cand, refs, nxt)
-    return relocations(out["marg"], dt.slot[refs_t], vocab.cand, refs, nxt)
+    first = net.cfg.relocation == "first_move"
+    q = out["first" if first else "marg"]
+    if blend > 0:
+        q = (1 - blend) * q + blend * prior_probabilities(dt, refs_t, 1 if first else 0)
+    if first:
+        return first_move_relocations(q, dt.slot[refs_t], vocab.cand, refs, nxt)
+    return relocations(q, dt.slot[refs_t], vocab.cand, refs, nxt)
 
 
 class ValidationSet:
@@ -76,17 +98,17 @@ class ValidationSet:
             self.encoded[p] = [encode_day(vocab, prior, d, mask_labels(d.activity, p, rng)) for d in days]
         self.days = days
 
-    def predictions(self, net: nn.Module, idle: int) -> dict:
+    def predictions(self, net: nn.Module, idle: int, blend: float = 0.0) -> dict:
         net.eval()
-        out = {p: [predict_tensors(net, self.vocab, dt, self.refs[dt.name], idle)
+        out = {p: [predict_tensors(net, self.vocab, dt, self.refs[dt.name], idle, blend)
                    for dt in self.encoded[p]] for p in self.levels}
         net.train()
         return out
 
-    def score(self, net: nn.Module, idle: int) -> tuple[float, dict, np.ndarray]:
+    def score(self, net: nn.Module, idle: int, blend: float = 0.0) -> tuple[float, dict, np.ndarray]:
         """(mean headline F1 over levels at thresholds tuned on these days, {level: F1}, thresholds
         tuned on all levels pooled)."""
-        preds = self.predictions(net, idle)
+        preds = self.predictions(net, idle, blend)
         truths = [self.truth[d.name] for d in self.days]
         per = {}
         for p, rels in preds.items():
@@ -95,6 +117,17 @@ class ValidationSet:
         pooled = [r for p in self.levels for r in preds[p]]
         th, _ = tune_thresholds(pooled, truths * len(self.levels))
         return float(np.mean(list(per.values()))), per, th
+
+
+def choose_blend(net: nn.Module, val: ValidationSet, idle: int, grid=BLEND_GRID) -> dict:
+    """The prior blend weight with the best hold-out F1, and its thresholds."""
+    trials = []
+    for b in grid:
+        f1, per, th = val.score(net, idle, b)
+        trials.append({"blend": b, "val_f1": f1, "val_f1_by_availability": per, "thresholds": th})
+    best = max(trials, key=lambda t: t["val_f1"])
+    return {"blend": best["blend"], "thresholds": best["thresholds"], "val_f1": best["val_f1"],
+            "blend_trials": [{k: v for k, v in t.items() if k != "thresholds"} for t in trials]}
 
 
 def split_validation(train_days: list[Day], val_days: list[Day], fraction: float = 0.1):
@@ -134,7 +167,7 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
                 nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip)
                 opt.step()
                 for k, v in losses.items():
-                    sums[k] = sums.get(k, 0.0) + float(v) / len(encoded)
+                    sums[k] = sums.get(k, 0.0) + float(v.detach()) / len(encoded)
                 if bar:
                     bar.advance(task)
             f1, per, th = val.score(net, idle)
@@ -150,15 +183,17 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
             log.info("%s | %s", msg, info)
             if epoch - best["epoch"] >= cfg.patience:
                 break
-            if (time.monotonic() - start) / 60 > cfg.max_minutes:
+            if cfg.max_minutes is not None and (time.monotonic() - start) / 60 > cfg.max_minutes:
                 log.warning("stopping at the %.1f-minute budget", cfg.max_minutes)
                 break
     finally:
         if bar:
             bar.stop()
     net.load_state_dict(best["state"])
-    return {"history": history, "best_epoch": best["epoch"], "best_val_f1": best["f1"],
-            "thresholds": best["thresholds"], "seconds": time.monotonic() - start}
+    blend = choose_blend(net, val, idle)
+    return {"history": history, "best_epoch": best["epoch"], "best_val_f1": blend["val_f1"],
+            "network_val_f1": best["f1"], "thresholds": blend["thresholds"], "blend": blend["blend"],
+            "blend_trials": blend["blend_trials"], "seconds": time.monotonic() - start}
 
 
 def _progress(enabled: bool):
