@@ -91,6 +91,7 @@ def main(argv: list[str]) -> int:
     stem = f"{args.model}_{household.name}"
     path = model.save(args.out / f"{stem}.pt")
     summary = {"model": args.model, "household": household.name, "seconds": round(seconds, 1),
+               "cpu_seconds": round(model.summary["cpu_seconds"], 1),
                "best_epoch": model.summary["best_epoch"], "holdout_f1": round(model.summary["best_val_f1"], 4),
                "network_holdout_f1": round(model.summary["network_val_f1"], 4), "blend": model.blend,
                "blend_trials": model.summary["blend_trials"], "peak_rss_mb": round(model.summary["peak_rss_mb"]),

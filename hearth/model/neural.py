@@ -63,7 +63,7 @@ class NeuralPredictor(Predictor):
         self.thresholds = np.asarray(result["thresholds"], dtype=np.float64)
         self.blend = float(result["blend"])
         self.summary = {k: result[k] for k in ("best_epoch", "best_val_f1", "network_val_f1", "blend_trials",
-                                               "seconds")}
+                                               "seconds", "cpu_seconds")}
         self.summary["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
         self.summary["history"] = result["history"]
         self.summary["train_days"] = [d.name for d in train_days]

@@ -151,7 +151,7 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     best = {"f1": -1.0, "epoch": -1, "state": copy.deepcopy(net.state_dict()), "thresholds": np.full(WINDOWS, 0.5)}
     history = []
-    start = time.monotonic()
+    start, cpu_start = time.monotonic(), time.process_time()
     bar = _progress(progress)
     task = bar.add_task("train", total=cfg.epochs * len(encoded), info="") if bar else None
     try:
@@ -193,7 +193,8 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
     blend = choose_blend(net, val, idle)
     return {"history": history, "best_epoch": best["epoch"], "best_val_f1": blend["val_f1"],
             "network_val_f1": best["f1"], "thresholds": blend["thresholds"], "blend": blend["blend"],
-            "blend_trials": blend["blend_trials"], "seconds": time.monotonic() - start}
+            "blend_trials": blend["blend_trials"], "seconds": time.monotonic() - start,
+            "cpu_seconds": time.process_time() - cpu_start}
 
 
 def _progress(enabled: bool):
