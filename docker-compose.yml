@@ -3,6 +3,7 @@
 #   python deploy/new_home.py --home flat1 --cloud-host cloud-router --hub-host hub-router
 #   HEARTH_HOME=flat1 docker compose --profile cloud up -d     # on the cloud host
 #   HEARTH_HOME=flat1 docker compose --profile hub up -d       # on the home hub
+#   ... --profile hub --profile sim up -d                       # the hub with a simulated home
 #
 # Secrets (certificates, passwords, router configs with access control) come from
 # deploy/new_home.py into deploy/secrets/, mounted read-only; nothing secret is in the image.
@@ -57,6 +58,21 @@ services:
     stop_grace_period: 30s   # SIGTERM: writes what is queued and closes the MCAP file
     command: [hearth, run, recorder, --config, deploy/profiles/hub/recorder.yaml,
               --zenoh-config, "deploy/secrets/${HEARTH_HOME:-flat1}/clients/recorder.json5"]
+
+  dialogue:
+    <<: *hearth
+    profiles: [hub]
+    depends_on: [hub-router]
+    command: [hearth, run, dialogue, --config, deploy/profiles/hub/dialogue.yaml,
+              --zenoh-config, "deploy/secrets/${HEARTH_HOME:-flat1}/clients/dialogue.json5"]
+
+  # ---- a simulated home, with the hub profile: docker compose --profile hub --profile sim up ----
+  sim:
+    <<: *hearth
+    profiles: [sim]
+    depends_on: [hub-router]
+    command: [hearth, run, sim, --config, deploy/profiles/hub/sim.yaml,
+              --zenoh-config, "deploy/secrets/${HEARTH_HOME:-flat1}/clients/sim.json5"]
 
   # ---- the cloud ----
   cloud-router:

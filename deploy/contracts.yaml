@@ -1,7 +1,7 @@
 # Who may say and hear what on the home hub: deploy/new_home.py turns this into the hub router's
 # access_control (default deny) and the cloud router's. Each service entry mirrors the contract
-# table of services/<name>/README.md (tests/deploy/test_contracts.py compares them); services not
-# built yet (mapping, dialogue) are listed with the contract ARCHITECTURE.md gives them.
+# table of services/<name>/README.md (tests/deploy/test_contracts.py compares them); services with
+# no README yet follow their code (dialogue, sim: sim_robot/bridge.py) or ARCHITECTURE.md (mapping).
 #
 # <home> is the home id; '*' is one key segment, '**' any number. Every service also publishes
 # hearth/<home>/<name>/health and holds the liveliness token hearth/<home>/alive/<name>.
@@ -15,6 +15,7 @@ services:
     subscribes: [hearth/<home>/*/scene_graph, hearth/<home>/activity/label]
     publishes: [hearth/<home>/predictor/prediction]
     serves: [hearth/<home>/predictor/predict]
+    requests: [hearth/<home>/dialogue/ask]        # the question worth asking (config `questions`)
   executor:
     subscribes: [hearth/<home>/predictor/prediction, hearth/<home>/mapping/scene_graph,
                  hearth/<home>/activity/label, hearth/<home>/*/task_status, hearth/<home>/*/clock]
@@ -24,14 +25,20 @@ services:
   mapping:
     subscribes: [hearth/<home>/robot/*]
     publishes: [hearth/<home>/mapping/scene_graph]
+  # services/dialogue/service.py: asks the resident (the sim's resident, or a person at `hearth ask`)
   dialogue:
     serves: [hearth/<home>/dialogue/ask]
-  # The simulated home (sim_robot): resident, robot sensors, clock, activity stand-in. A real robot
-  # gets the same entry under its own name.
+    publishes: [hearth/<home>/dialogue/question, hearth/<home>/dialogue/answer]
+    requests: [hearth/<home>/resident/ask, hearth/<home>/terminal/ask]
+  terminal:                                       # `hearth ask`: a person answering at a terminal
+    serves: [hearth/<home>/terminal/ask]
+  # The simulated home (`hearth run sim`, contract in sim_robot/bridge.py): clock, ground truth for
+  # scoring, the activity stand-in (recogniser "recogniser"), the robot's sensors and task statuses,
+  # the resident answering questions. A real robot gets the robot/* part under its own name.
   sim:
     subscribes: [hearth/<home>/executor/task_$*]
-    publishes: [hearth/<home>/sim/clock, hearth/<home>/sim/raw_activity, hearth/<home>/sim/scene_graph,
-                hearth/<home>/robot/*]
+    publishes: [hearth/<home>/sim/*, hearth/<home>/recogniser/raw_activity, hearth/<home>/robot/*]
+    serves: [hearth/<home>/resident/ask]
   # People and tools on the hub (hearth demo's watcher, dashboards): read everything, say nothing.
   monitor:
     subscribes: [hearth/<home>/**]

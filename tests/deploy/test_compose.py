@@ -1,6 +1,7 @@
 """docker-compose.yml, checked without a Docker engine: every command is a real `hearth` command
 with arguments its parser accepts, every config file is in the repo (or made by
-deploy/new_home.py), and both profiles' commands run outside Docker against the secured routers."""
+deploy/new_home.py), and the hub and cloud profiles' commands run outside Docker against the
+secured routers (the sim profile's `hearth run sim` is parsed here and run by tests/sim_robot)."""
 
 import importlib.util
 import re
@@ -51,10 +52,11 @@ def made(tmp_path_factory):
 
 
 def test_profiles_place_services_as_the_deploy_profiles_say():
-    hub, cloud = _profile("hub"), _profile("cloud")
-    assert set(hub) | set(cloud) == set(SERVICES), "every service belongs to the hub or the cloud profile"
+    hub, cloud, sim = _profile("hub"), _profile("cloud"), _profile("sim")
+    assert set(hub) | set(cloud) | set(sim) == set(SERVICES), "every service belongs to a profile"
     run_on = lambda prof: {c[2] for c in prof.values() if c[1] == "run"}
-    assert run_on(hub) == {"activity", "predictor", "executor", "recorder"}
+    assert run_on(hub) == {"activity", "predictor", "executor", "recorder", "dialogue"}
+    assert run_on(sim) == {"sim"}
     assert run_on(cloud) == {"predictor"} and "executor" not in run_on(cloud)
     assert sum(c[1] == "router" for c in hub.values()) == 1 and sum(c[1] == "router" for c in cloud.values()) == 1
     assert (REPO / "deploy" / "Dockerfile").read_text().count("FROM python:3.11") == 1
@@ -127,7 +129,7 @@ def test_both_profiles_run_outside_docker(made, tmp_path, hearth_process, wait_u
     with ZenohBus(HOME, "monitor", router=hub_ep, config_file=made / HOME / "clients" / "monitor.json5") as monitor:
         health = {}
         monitor.subscribe(keys.health_any(HOME), ServiceHealth, lambda k, m: health.__setitem__(m.service, m))
-        hub_services = {"activity", "predictor", "executor", "recorder"}
+        hub_services = {"activity", "predictor", "executor", "recorder", "dialogue"}
         ok = wait_until(lambda: hub_services <= set(health), 60)
         assert ok, {n: p.output[-1500:] for n, p in procs.items() if n in hub_services - set(health)}
         assert wait_until(lambda: {keys.alive(HOME, s) for s in hub_services} <= monitor.alive(keys.alive_any(HOME)), 10)

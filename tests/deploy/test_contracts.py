@@ -50,7 +50,10 @@ def test_contract_grants_exactly_the_readme_rows(service):
             assert any(includes(p, sample(key)) for p in patterns), f"{service}: README {kind} {key} not granted"
         for p in patterns:
             assert any(includes(p, sample(key)) for key in keys), f"{service}: {kind} {p} is in no README row"
-    extra = set(granted) - {"subscribes", "publishes", "serves"}
+    readme = (REPO / "services" / service / "README.md").read_text()
+    for key in granted.get("requests") or []:  # queries a service makes are described in its text
+        assert f"`{key}`" in readme, f"{service}: requests {key}, which its README does not mention"
+    extra = set(granted) - {"subscribes", "publishes", "serves", "requests"}
     assert not extra, f"{service}: grants {extra} that its README does not list"
 
 
