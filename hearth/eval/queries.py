@@ -9,8 +9,10 @@ for each choice of question kinds: "free" (the best of both), "object" only, "ac
 
 from __future__ import annotations
 
+import pickle
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -124,14 +126,25 @@ class QueryEval:
 
 
 def evaluate_queries(predictor: Predictor, household: Household, days: list[Day], availability: float = 100,
-                     seed: int = 0, config: QueryConfig | None = None, on_day=None) -> QueryEval:
-    """One pass over the days with every mode's best question valued and answered."""
+                     seed: int = 0, config: QueryConfig | None = None, on_day=None,
+                     cache: Path | None = None) -> QueryEval:
+    """One pass over the days with every mode's best question valued and answered. `cache`: a
+    folder keeping each day's result (a file per model tag, household, day, availability and seed),
+    so that an interrupted or parallel run (one household per process) is not computed twice."""
     config = config or QueryConfig()
     policy = QueryPolicy(query_model(predictor), household, config)
     start = time.perf_counter()
     result = QueryEval(household, np.asarray(predictor.thresholds, dtype=np.float64), [])
     for day in days:
-        result.days.append(query_day(policy, household, day, availability, seed))
+        path = cache / f"{household.name}_{day.name}_a{availability:g}_s{seed}.pkl" if cache else None
+        if path is not None and path.exists():
+            result.days.append(pickle.loads(path.read_bytes()))
+        else:
+            result.days.append(query_day(policy, household, day, availability, seed))
+            if path is not None:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.with_suffix(".tmp").write_bytes(pickle.dumps(result.days[-1]))
+                path.with_suffix(".tmp").replace(path)
         if on_day is not None:
             on_day(day)
     result.seconds = time.perf_counter() - start

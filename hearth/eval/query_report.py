@@ -30,6 +30,9 @@ def add_arguments(p) -> None:
     g.add_argument("--max-query-rate", type=float, default=0.18, help="largest query rate allowed when choosing "
                    "the threshold (default 0.18, the paper's)")
     g.add_argument("--query-budget", type=int, help="at most this many questions a day (default: no limit)")
+    g.add_argument("--query-cache", type=Path, help="folder keeping each day's query results, so that a rerun (or "
+                   "one run per household in parallel, then one over all) reuses them; the caller keeps it "
+                   "apart per model and checkpoint")
     g.add_argument("--tune-days", help="days (of --train) on which the threshold is chosen; default: the "
                    "model's own hold-out days, or the last 5 training days")
 
@@ -79,10 +82,11 @@ def run(args, data: dict, fitted, console) -> int:
                 names = _tune_names(model, train_names, args.tune_days)
                 tune_days = select_days(train, [n for n in names if n in {d.name for d in train}], "training days")
                 progress.update(task, description=f"{h} @ {p:g} %: tuning days {names[0]}–{names[-1]}")
-                tune[h] = evaluate_queries(model, household, tune_days, p, args.seed, QueryConfig())
+                tune[h] = evaluate_queries(model, household, tune_days, p, args.seed, QueryConfig(),
+                                           cache=args.query_cache)
                 progress.update(task, description=f"{h} @ {p:g} %: scored days")
                 test[h] = evaluate_queries(model, household, days, p, args.seed, QueryConfig(),
-                                           on_day=lambda d: progress.advance(task, 2))
+                                           on_day=lambda d: progress.advance(task, 2), cache=args.query_cache)
                 groups[h], _ = breakdown.object_consistency(household, train, args.consistency)
                 infos[h].update(tune_days=[d.name for d in tune_days], seconds=round(test[h].seconds, 1))
                 console.log(f"household {h} @ {p:g} %: {len(days)} scored days with queries in {test[h].seconds:.1f} s")

@@ -49,9 +49,10 @@ class Beliefs:
         np.put_along_axis(away, self.cur[None, :, None].repeat(W, 0), -1.0, 2)
         away[..., S - 1] = np.where(self.slot_node[..., S - 1] < 0, -1.0, away[..., S - 1])  # "elsewhere"
         slot = away.argmax(-1)
-        prob = np.take_along_axis(away, slot[..., None], 2)[..., 0].clip(min=0.0)
+        best = np.take_along_axis(away, slot[..., None], 2)[..., 0]
         dest = np.take_along_axis(self.slot_node, slot[..., None], 2)[..., 0]
-        prob = np.where(dest < 0, 0.0, prob)
+        dest = np.where(best < 0, -1, dest)  # no other place at all
+        prob = np.where(dest < 0, 0.0, best.clip(min=0.0))
         return np.where(dest < 0, NO_MOVE, dest), prob
 
     def answer_object(self, m: int, moves: bool) -> "Beliefs":

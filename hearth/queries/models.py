@@ -28,6 +28,7 @@ from hearth.data import Day, Household
 from hearth.model.base import WINDOWS, Predictor
 from hearth.model.features import DayTensors, encode_day
 from hearth.model.layers import soft_adjacency
+from hearth.model.training import prior_probabilities
 
 from .beliefs import Beliefs, from_relocations
 from .questions import ACTIVITY, HORIZON, OBJECT
@@ -130,9 +131,13 @@ class NeuralQueryModel(QueryModel):
     # ---- rollouts with an injected answer ----
     @torch.no_grad()
     def _rollout(self, ctx, refs: np.ndarray, inject) -> dict:
-        if self.is_slatepro:
-            return self._rollout_slatepro(ctx, refs, inject)
-        return self._rollout_stot(ctx, refs, inject)
+        out = (self._rollout_slatepro if self.is_slatepro else self._rollout_stot)(ctx, refs, inject)
+        blend = float(getattr(self.predictor, "blend", 0.0) or 0.0)
+        if blend > 0:  # the predictor's ensemble with its count priors (hearth.model.training.predict_tensors)
+            refs_t = torch.as_tensor(refs, dtype=torch.long)
+            key = "first" if self.first_move else "marg"
+            out[key] = (1 - blend) * out[key] + blend * prior_probabilities(ctx["dt"], refs_t, 1 if self.first_move else 0)
+        return out
 
     def _object_target(self, a: Asked, b: Beliefs) -> tuple[int, int]:
         """(step 1..HORIZON where object a.obj is most likely to move, slot it is then in if the
