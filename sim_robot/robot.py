@@ -93,6 +93,8 @@ class Robot:
         self.current: Task | None = None
         self.tasks: dict[str, Task] = {}
         self.path: list[tuple[float, float]] = []
+        self.face: tuple[float, float] | None = None  # point to turn to once the path is driven
+        self._park_failed = False  # no path back to the dock: do not re-plan every step
         self._wait = 0.0
         self._spot = None
         self._ids = itertools.count(1)
@@ -156,7 +158,7 @@ class Robot:
 
     def _fail(self, task: Task, now_s: float, reason: str) -> None:
         self._set(task, TaskStatus.FAILED, now_s, reason)
-        self.current, self.path = None, []
+        self.current, self.path, self.face = None, [], None
 
     def take_from_robot(self, obj: int, now_s: float) -> None:
         """The resident takes the object out of the gripper (their routine needs it)."""
@@ -200,12 +202,23 @@ class Robot:
             self.path = self.grid.astar((self.x, self.y), stand)[1:]
         except NoPath as e:
             return f"no path to {self.h.nodes[node].name} ({e})"
+        self.face = (float(xy[0]), float(xy[1]))  # on arrival, turn to the target (camera looks at it)
         return ""
 
     def _drive(self, budget: float) -> tuple[float, float, float]:
         """Follow the path for `budget` seconds; returns (distance, rotation, time left)."""
         dist = rot = 0.0
-        while budget > 1e-9 and self.path:
+        while budget > 1e-9 and (self.path or self.face is not None):
+            if not self.path:  # arrived: turn towards what it came for
+                err = (math.atan2(self.face[1] - self.y, self.face[0] - self.x) - self.yaw + math.pi) % (2 * math.pi) - math.pi
+                turn = min(abs(err), self.c.turn_rate * budget)
+                self.yaw += math.copysign(turn, err)
+                rot += math.copysign(turn, err)
+                budget -= turn / self.c.turn_rate
+                if abs(err) - turn <= 1e-3:
+                    self.face = None
+                    self.arrivals += 1  # the sim takes a camera frame on arrival
+                continue
             tx, ty = self.path[0]
             dx, dy = tx - self.x, ty - self.y
             d = math.hypot(dx, dy)
@@ -226,8 +239,8 @@ class Robot:
             budget -= step / self.c.speed
             if step >= d - 1e-9:
                 self.path.pop(0)
-                if not self.path:
-                    self.arrivals += 1  # the sim takes a camera frame on arrival
+                if not self.path and self.face is None:
+                    self.arrivals += 1
         self.yaw = (self.yaw + math.pi) % (2 * math.pi) - math.pi
         self.odometer += dist
         return dist, rot, budget
@@ -240,7 +253,7 @@ class Robot:
 
     @property
     def moving(self) -> bool:
-        return bool(self.path)
+        return bool(self.path) or self.face is not None
 
     @property
     def busy(self) -> bool:
@@ -256,19 +269,20 @@ class Robot:
                 break
             if self.current is None:
                 if not self.queue:
-                    if self.c.park_at_dock and not self.path and math.hypot(self.x - self.world.layout.dock[0],
-                                                                           self.y - self.world.layout.dock[1]) > 0.05:
+                    if (self.c.park_at_dock and not self.moving and not self._park_failed
+                            and math.hypot(self.x - self.world.layout.dock[0], self.y - self.world.layout.dock[1]) > 0.05):
                         try:
                             self.path = self.grid.astar((self.x, self.y), self.world.layout.dock)[1:]
                         except NoPath:
-                            pass
+                            self._park_failed = True
                     d, r, budget = self._drive(budget)
                     dist, rot = dist + d, rot + r
                     break
                 self.current = self.queue.popleft()
+                self._park_failed = False
                 self._set(self.current, TaskStatus.RUNNING, now_s)
                 self.current.phase = "start"
-                self.path = []
+                self.path, self.face = [], None
             budget = self._advance(self.current, now_s, budget, acc := [0.0, 0.0])
             dist, rot = dist + acc[0], rot + acc[1]
         self._sync_body()
@@ -296,7 +310,7 @@ class Robot:
             d, r, budget = self._drive(budget)
             acc[0] += d
             acc[1] += r
-            if self.path:
+            if self.moving:
                 return budget
             ox, oy = w.object_xy(t.obj)
             if t.obj in w.held or math.hypot(ox - self.x, oy - self.y) > self.c.reach:
@@ -332,7 +346,7 @@ class Robot:
             d, r, budget = self._drive(budget)
             acc[0] += d
             acc[1] += r
-            if not self.path:
+            if not self.moving:
                 t.phase, self._wait = "release", self.c.place_s
             return budget
         if t.phase == "release":

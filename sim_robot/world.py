@@ -157,12 +157,20 @@ class World:
             ex, ey = (hy, hx) if rot else (hx, hy)
             # on open surfaces an object may overhang the edge a little (its centre stays on it)
             mx, my = (0.35 * ex, 0.35 * ey) if surface else (0.0, 0.0)
+            piece = self.layout.pieces.get(node)
+            fx, fy = piece.facing if piece is not None else (0.0, 1.0)
             for shelf in self.layout.shelves_of(node):
                 taken = [(o.x, o.y, o.size) for o in self._occupants(shelf, node, exclude)]
-                for y in np.arange(shelf.y0 + ey - my, shelf.y1 - ey + my + 1e-9, 0.04):
-                    for x in np.arange(shelf.x0 + ex - mx, shelf.x1 - ex + mx + 1e-9, 0.04):
-                        if all(abs(x - ox) >= ex + osz[0] / 2 or abs(y - oy) >= ey + osz[1] / 2 for ox, oy, osz in taken):
-                            return shelf, float(x), float(y), shelf.z, rot
+                xs = np.arange(shelf.x0 + ex - mx, shelf.x1 - ex + mx + 1e-9, 0.04)
+                ys = np.arange(shelf.y0 + ey - my, shelf.y1 - ey + my + 1e-9, 0.04)
+                # fill from the open front backwards, so that what is on a shelf is seen from the room
+                if fx:
+                    order = ((x, y) for x in (xs[::-1] if fx > 0 else xs) for y in ys)
+                else:
+                    order = ((x, y) for y in (ys[::-1] if fy > 0 else ys) for x in xs)
+                for x, y in order:
+                    if all(abs(x - ox) >= ex + osz[0] / 2 or abs(y - oy) >= ey + osz[1] / 2 for ox, oy, osz in taken):
+                        return shelf, float(x), float(y), shelf.z, rot
         return None
 
     def place(self, obj: int, parent: int, now_s: float) -> bool:

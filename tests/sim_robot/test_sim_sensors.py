@@ -92,3 +92,29 @@ def test_the_sim_is_deterministic_for_a_seed():
     assert a[0] == b[0] and all(np.array_equal(x, y) for x, y in zip(a[1], b[1])) and a[2] == b[2]
     assert np.array_equal(a[3], b[3])
     assert a[0] != c[0]  # another seed, other noise
+
+
+def test_on_arrival_the_robot_faces_the_object_and_a_frame_shows_it():
+    d = load_definition()
+    from hearth.data.generator import RoutineGenerator
+    sim = HomeSim(d.household, RoutineGenerator(d, seed=3).day(0).day, SimConfig(seed=1))
+    try:
+        visible = {}
+        for name, dest in [("remote", "sofa"), ("laptop", "chair")]:
+            obj = d.household.node_index[name]
+            body = sim.world.object_body[obj]
+            task = sim.submit("fetch", name, dest)
+            arrival_frames = []
+            while task.status.value not in ("done", "failed") and sim.clock.minute < 9 * 60:
+                before = sim.robot.arrivals
+                out = sim.step()
+                if sim.robot.arrivals > before and task.phase == "grasp":  # just arrived at the object
+                    arrival_frames.append(out.frame)
+                    ox, oy = sim.world.object_xy(obj)
+                    err = math.atan2(oy - sim.robot.y, ox - sim.robot.x) - sim.robot.yaw
+                    assert abs((err + math.pi) % (2 * math.pi) - math.pi) < 0.01, f"not facing the {name}"
+            assert task.status.value == "done" and len(arrival_frames) == 1
+            visible[name] = int((arrival_frames[0].segmentation == body).sum())
+        assert all(v > 20 for v in visible.values()), visible
+    finally:
+        sim.close()
