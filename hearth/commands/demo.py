@@ -1,88 +1,121 @@
-"""`hearth demo` (placeholder until the full demo of issue 8): router + services as separate
-processes, shown alive through liveliness and their health counters, then stopped cleanly.
+"""`hearth demo`: the whole system on one machine, in a simulated home, with a report at the end.
 
-    hearth demo                       # router on a free loopback port, the activity service
-    hearth demo --services activity --ticks 12
+    hearth demo                                   # built-in household, 30 days observed, 1 day assisted
+    hearth demo --household A --observe-days 20   # HOMER+ household A: its training days, then day_060
+    hearth demo --assist-days 3 --speed 600       # 3 days, 10 household minutes per wall second
+    hearth demo --kill predictor@09:00 --kill executor@12:00   # crash services mid-day: they rejoin
+
+What runs (each a separate process, on a Zenoh router on a free loopback port): the recorder (MCAP
+of everything), activity, predictor, executor, and dialogue/mapping when they exist; then
+
+1. observation: past days (generated for `builtin`, HOMER+ training days for A/B/C) are played
+   onto the bus as the simulated home would publish them, without physics; the predictor collects
+   them and fits its model (`--model`, the lookup baseline by default: seconds);
+2. assistance: each day is lived in the pybullet home (`hearth run sim`): the resident follows the
+   day's plan, the activity stand-in reports what they do, the predictor predicts every 10 minutes,
+   the executor sends the robot to fetch objects before they are needed and return them after use.
+   Scene graphs are the simulator's ground truth unless a mapping service exists.
+
+At the end (or after Ctrl-C, which stops everything cleanly) the report is computed from the
+recording: per day the predictions, predicted relocations (30-minute window, F1 against the
+resident's plan), robot tasks done, objects ready in time, needless moves, questions asked; the
+messages recorded against those published; a timeline plot per day (PNG); report.json.
+Everything goes to OUT/<UTC time>/ (OUT/latest points to it): recordings/, logs/, state/.
 """
 
 from __future__ import annotations
 
 import argparse
-import subprocess
-import time
+import json
+import re
+import sys
 
-from rich.console import Console
-from rich.table import Table
+SERVICES_TO_KILL = ("activity", "predictor", "executor", "recorder", "dialogue", "mapping")
 
-from hearth.runtime import registry
-from hearth.runtime.processes import free_port, spawn_hearth, stop, wait_for_line
+
+def _kill(value: str) -> tuple[str, int]:
+    m = re.fullmatch(r"([a-z_]+)@(\d{1,2}):(\d{2})", value)
+    if not m or m.group(1) not in SERVICES_TO_KILL or not (0 <= int(m.group(2)) < 24 and int(m.group(3)) < 60):
+        raise argparse.ArgumentTypeError(f"{value!r}: expected SERVICE@HH:MM with SERVICE one of "
+                                         f"{', '.join(SERVICES_TO_KILL)} (the simulator is the world, not a service)")
+    return m.group(1), int(m.group(2)) * 60 + int(m.group(3))
+
+
+def _json(value: str) -> dict:
+    try:
+        d = json.loads(value)
+    except json.JSONDecodeError as e:
+        raise argparse.ArgumentTypeError(f"not JSON: {e}") from None
+    if not isinstance(d, dict):
+        raise argparse.ArgumentTypeError("expected a JSON object")
+    return d
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="hearth demo", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--services", default="activity", help="comma-separated services to start (default: %(default)s)")
-    p.add_argument("--ticks", type=int, default=6, help="household ticks to drive through the system (default: %(default)s)")
-    p.add_argument("--home", default="demo", help="home id (default: %(default)s)")
-    p.add_argument("--quiet", action="store_true", help="hide the services' log lines")
-    p.add_argument("--port", type=int, default=0, help="router port on 127.0.0.1 (default: a free one)")
+    p.add_argument("--household", default="builtin", help="builtin (generated days), or A, B, C (HOMER+) "
+                                                          "(default: %(default)s)")
+    p.add_argument("--observe-days", type=int, default=30, help="days the predictor learns from before it assists "
+                                                                "(default: %(default)s)")
+    p.add_argument("--assist-days", type=int, default=1, help="days lived in the simulated home with the robot "
+                                                              "helping (default: %(default)s)")
+    p.add_argument("--speed", type=float, default=0.0, help="household seconds per wall second in the simulator; "
+                                                            "0 = as fast as it computes (default: %(default)s)")
+    p.add_argument("--model", default="lookup", help="predictor by name: persistence, lookup, markov, fremen, stot, "
+                                                     "slatepro (default: %(default)s)")
+    p.add_argument("--model-options", type=_json, default={}, metavar="JSON", help="keyword arguments of the model")
+    p.add_argument("--checkpoint", default="", help="a fitted model (stot/slatepro checkpoint) to load instead of "
+                                                    "fitting; the observation phase is then skipped")
+    p.add_argument("--threshold", type=float, default=0.5, help="executor: probability needed to fetch, the "
+                                                                "precision/recall knob (default: %(default)s)")
+    p.add_argument("--questions", type=_json, default={"daily_budget": 20}, metavar="JSON",
+                   help="when a dialogue service exists: the predictor's question policy (hearth.queries "
+                        "QueryConfig options; {} = never ask) (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the generated days, the simulator and the recogniser "
+                                                       "stand-in (default: %(default)s)")
+    p.add_argument("--out", default="demo_out", help="output folder; each run writes OUT/<UTC time>/ "
+                                                     "(default: %(default)s)")
+    p.add_argument("--data", default="../shared/homer_plus", help="folder with householdA/B/C for --household A|B|C "
+                                                                  "(default: %(default)s)")
+    p.add_argument("--kill", type=_kill, action="append", default=[], metavar="SERVICE@HH:MM",
+                   help="fault injection: SIGKILL a service at this household time of the first assistance day; "
+                        "the demo restarts it and the report shows it rejoined (repeatable)")
+    p.add_argument("--no-optional", action="store_true", help="do not start dialogue/mapping even if they exist")
+    p.add_argument("--camera", action="store_true", help="simulator publishes camera frames (default: only when a "
+                                                         "mapping service runs)")
+    p.add_argument("--no-plots", action="store_true", help="skip the timeline PNGs")
     return p
 
 
 def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
-    from hearth.bus import ZenohBus, keys
-    from hearth.msgs import Clock, RawActivityLabel, ServiceHealth
+    from rich.console import Console
 
-    console = Console()
-    services = [s.strip() for s in args.services.split(",") if s.strip()]
-    unknown = [s for s in services if s not in registry.available()]
-    if unknown:
-        console.print(f"[red]unknown services {unknown}; available: {registry.available()}")
+    from hearth.demo.run import OPTIONAL, DemoOptions, run_demo
+    from hearth.demo.scenario import ScenarioError
+    from hearth.runtime import registry
+
+    if not 0.0 < args.threshold <= 1.0:
+        print(f"hearth demo: --threshold must be in (0, 1], got {args.threshold}", file=sys.stderr)
         return 2
-    endpoint = f"tcp/127.0.0.1:{args.port or free_port()}"
-    procs: dict[str, subprocess.Popen] = {}
+    if args.speed < 0:
+        print(f"hearth demo: --speed must be >= 0, got {args.speed}", file=sys.stderr)
+        return 2
+    optional = () if args.no_optional else OPTIONAL
+    uses_mapping = "mapping" in optional and "mapping" in registry.available()
+    opts = DemoOptions(household=args.household, observe_days=args.observe_days, assist_days=args.assist_days,
+                       speed=args.speed, model=args.model, model_options=args.model_options,
+                       checkpoint=args.checkpoint, threshold=args.threshold, questions=args.questions,
+                       seed=args.seed, out=args.out, data=args.data, kills=list(args.kill), optional=optional,
+                       camera=args.camera or uses_mapping, plots=not args.no_plots)
+    from hearth.model import names as model_names
+
+    if args.model not in model_names():
+        print(f"hearth demo: unknown model {args.model!r}; known: {', '.join(model_names())}", file=sys.stderr)
+        return 2
     try:
-        procs["router"] = spawn_hearth(["router", "--listen", endpoint, "--no-connect"])
-        wait_for_line(procs["router"], "router ready", 15)
-        console.print(f"router up on {endpoint}")
-        for s in services:
-            procs[s] = spawn_hearth(["run", s, "--router", endpoint, "--home", args.home, "--health-period-s", "0.5"],
-                                    stdout=subprocess.DEVNULL if args.quiet else None)
-        health: dict[str, ServiceHealth] = {}
-        with ZenohBus(args.home, "demo", router=endpoint) as bus:
-            bus.subscribe(keys.health_any(args.home), ServiceHealth, lambda k, m: health.__setitem__(m.service, m))
-            wanted = {keys.alive(args.home, s) for s in services}
-            deadline = time.monotonic() + 30
-            while not wanted <= bus.alive(keys.alive_any(args.home)) and time.monotonic() < deadline:
-                time.sleep(0.2)
-            alive = bus.alive(keys.alive_any(args.home))
-            console.print(f"alive: {sorted(alive)}")
-            # A stand-in recogniser and clock, so the counters show traffic.
-            for key, msg_type in ((keys.raw_activity(args.home, "standin"), RawActivityLabel),
-                                  (keys.clock(args.home), Clock)):
-                bus.publisher(key, msg_type).wait_for_subscribers(5.0)
-            labels = ["breakfast", "breakfast", "Reading", "breakfast", "watching tv", "nap"]
-            for t in range(args.ticks):
-                bus.publish(keys.raw_activity(args.home, "standin"),
-                            RawActivityLabel(label=labels[t % len(labels)], confidence=0.9))
-                bus.publish(keys.clock(args.home), Clock(tick=t, minute_of_day=360 + 10 * t))
-                time.sleep(0.1)
-            time.sleep(1.2)
-        table = Table(title=f"services of home {args.home!r}")
-        for col in ("service", "alive", "status", "received", "published", "bad", "counters"):
-            table.add_column(col)
-        for s in services:
-            h = health.get(s)
-            table.add_row(s, "yes" if keys.alive(args.home, s) in alive else "NO",
-                          ServiceHealth.DESCRIPTOR.fields_by_name["status"].enum_type.values_by_number[h.status].name
-                          .removeprefix("HEALTH_STATUS_") if h else "-",
-                          str(h.received if h else "-"), str(h.published if h else "-"),
-                          str(h.bad_messages if h else "-"),
-                          ", ".join(f"{k}={v}" for k, v in sorted(h.counters.items())) if h else "-")
-        console.print(table)
-        ok = all(keys.alive(args.home, s) in alive for s in services)
-    finally:
-        codes = {name: stop(p) for name, p in reversed(list(procs.items()))}
-    console.print(f"stopped: {codes}")
-    return 0 if ok and all(c == 0 for c in codes.values()) else 1
+        return run_demo(opts, Console())
+    except ScenarioError as e:
+        print(f"hearth demo: {e}", file=sys.stderr)
+        return 2
