@@ -14,7 +14,7 @@ import sys
 COMMANDS: dict[str, tuple[str, str]] = {
     "router": ("hearth.commands.router", "run a Zenoh router in this process (no zenohd)"),
     "run": ("hearth.commands.run", "start one service: hearth run <service> [--config FILE]"),
-    "demo": ("hearth.commands.demo", "run the whole system on one machine (for now: router + services, alive, health)"),
+    "demo": ("hearth.commands.demo", "run the whole system on one machine: simulated home, services, robot, report"),
     "train": ("hearth.commands.train", "train a neural routine model (slatepro, stot) for one household"),
     "eval": ("hearth.commands.eval", "score a model on HOMER+ days with the protocol of EVALUATION.md"),
     "audit": ("hearth.commands.audit", "inspect, verify, recover, export and replay MCAP recordings"),
