@@ -235,6 +235,7 @@ class BusBase(ABC):
             if not isinstance(reply, Message):
                 raise TypeError(f"queryable {key} returned {type(reply).__name__}, not a message")
             self.stats.add("published")
+            self.stats.add("queries")
             return reply.SerializeToString(), schema_of(reply)
 
         return self._keep(self._raw_queryable(key, on_query))
@@ -244,6 +245,7 @@ class BusBase(ABC):
         self._check_open()
         replies = self._raw_get(key, request.SerializeToString(), schema_of(request), timeout)
         self.stats.add("published")
+        self.stats.add("queries")
         if not replies:
             raise BusTimeout(f"no reply from {key} within {timeout:g} s")
         first = replies[0]

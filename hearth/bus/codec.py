@@ -43,6 +43,7 @@ class BusStats:
         self.bad_messages = 0
         self.handler_errors = 0
         self.missed = 0  # samples a recovering subscriber knows it lost (publisher cache too small)
+        self.queries = 0  # requests sent and replies given (also in `published`; not samples a subscriber sees)
         self.bad_by_key: Counter[str] = Counter()
 
     def add(self, field: str, n: int = 1) -> None:
@@ -59,6 +60,7 @@ class BusStats:
         with self._lock:
             return {"received": self.received, "published": self.published,
                     "bad_messages": self.bad_messages, "handler_errors": self.handler_errors,
+                    "queries": self.queries,
                     "missed": self.missed}
 
 

@@ -104,7 +104,8 @@ class ServiceRunner:
             service=self.name, status=status, uptime_s=time.monotonic() - self._started, pid=os.getpid(),
             received=stats["received"], published=stats["published"], bad_messages=stats["bad_messages"],
             handler_errors=stats["handler_errors"],
-            counters={**self.service.counters, **({"bus_missed": stats["missed"]} if stats["missed"] else {})},
+            counters={**self.service.counters, **({"bus_missed": stats["missed"]} if stats["missed"] else {}),
+                      **({"bus_queries": stats["queries"]} if stats.get("queries") else {})},
             detail=self.service.detail())
 
     def publish_health(self, status: int | None = None) -> ServiceHealth:
