@@ -54,21 +54,32 @@ def query_day(policy: QueryPolicy, household: Household, day: Day, availability:
     plain = to_relocations(base)
     cands = policy.value(ctx, base)
     out = DayQueries(day, refs, ground_truth(household, day, refs), plain.dest, plain.prob)
+    chosen, missing = {}, []  # (mode, i) -> (question, answer, Asked, candidate); answers not rolled out yet
     for mode, kinds in MODES.items():
-        gain = np.full(len(refs), -np.inf)
-        dest, prob, asked = plain.dest.copy(), plain.prob.copy(), [None] * len(refs)
         for i, (b, cs) in enumerate(zip(base, cands)):
             best = policy.best([c for c in cs if c.question.kind in kinds])
             if best is None:
                 continue
             q = best.question
             answer = oracle_answer(household, day, int(refs[i]), q.kind, q.about)  # the unmasked day
-            post = policy.posterior(ctx, b, best, policy.asked_for(int(refs[i]), q, answer))
+            asked = policy.asked_for(int(refs[i]), q, answer)
+            chosen[mode, i] = (q, answer, asked, best)
+            if best.given(asked) is None:
+                missing.append(asked)
+    extra = dict(zip(missing, model.conditioned(ctx, {b.ref: b for b in base}, missing))) if missing else {}
+    for mode in MODES:
+        gain = np.full(len(refs), -np.inf)
+        dest, prob, asked_at = plain.dest.copy(), plain.prob.copy(), [None] * len(refs)
+        for i in range(len(refs)):
+            if (mode, i) not in chosen:
+                continue
+            q, answer, asked, best = chosen[mode, i]
+            post = best.given(asked) or extra[asked]
             d, p = post.relocations()
             gain[i], dest[i], prob[i] = q.gain, d, p
-            asked[i] = {"kind": q.kind, "about": q.about if q.kind == OBJECT else None, "answer": answer,
-                        "gain": q.gain}
-        out.gain[mode], out.q_dest[mode], out.q_prob[mode], out.asked[mode] = gain, dest, prob, asked
+            asked_at[i] = {"kind": q.kind, "about": q.about if q.kind == OBJECT else None, "answer": answer,
+                           "gain": q.gain}
+        out.gain[mode], out.q_dest[mode], out.q_prob[mode], out.asked[mode] = gain, dest, prob, asked_at
     return out
 
 
@@ -127,12 +138,17 @@ class QueryEval:
 
 def evaluate_queries(predictor: Predictor, household: Household, days: list[Day], availability: float = 100,
                      seed: int = 0, config: QueryConfig | None = None, on_day=None,
-                     cache: Path | None = None) -> QueryEval:
+                     cache: Path | None = None, answer_days: list[Day] | None = None) -> QueryEval:
     """One pass over the days with every mode's best question valued and answered. `cache`: a
     folder keeping each day's result (a file per model tag, household, day, availability and seed),
-    so that an interrupted or parallel run (one household per process) is not computed twice."""
+    so that an interrupted or parallel run (one household per process) is not computed twice.
+    `answer_days`: training days on which how answers bear on other objects is counted (none: only
+    the model's own conditioning)."""
     config = config or QueryConfig()
-    policy = QueryPolicy(query_model(predictor), household, config)
+    model = query_model(predictor)
+    if answer_days:
+        model.fit_answers(household, answer_days)
+    policy = QueryPolicy(model, household, config)
     start = time.perf_counter()
     result = QueryEval(household, np.asarray(predictor.thresholds, dtype=np.float64), [])
     for day in days:

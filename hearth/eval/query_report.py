@@ -1,7 +1,8 @@
 """`hearth eval … --queries`: the interactive-mode report (table, JSON, export, F1-vs-query-rate plot).
 
 The asking threshold is chosen on tuning days that are never scored: by default the model's own
-hold-out days (a checkpoint's early-stopping days, e.g. 054–059) or else the last 5 training days;
+hold-out days (the last 3 of a checkpoint's early-stopping days, 057–059) or else the last 3 training
+days;
 the highest-F1 threshold whose query rate there stays within --max-query-rate. The scored days are
 then evaluated once at that threshold (and at every threshold of the grid, for the plot only).
 """
@@ -34,7 +35,7 @@ def add_arguments(p) -> None:
                    "one run per household in parallel, then one over all) reuses them; the caller keeps it "
                    "apart per model and checkpoint")
     g.add_argument("--tune-days", help="days (of --train) on which the threshold is chosen; default: the "
-                   "model's own hold-out days, or the last 5 training days")
+                   "model's own hold-out days (the last 3 of them), or the last 3 training days")
 
 
 def _tune_names(model, train_names: list[str], given: str | None) -> list[str]:
@@ -43,7 +44,7 @@ def _tune_names(model, train_names: list[str], given: str | None) -> list[str]:
     if given:
         return parse_day_range(given)
     held = list(getattr(model, "summary", {}).get("val_days", []) or [])
-    return held or train_names[-5:]
+    return (held or train_names)[-3:]
 
 
 def _f1s(ev: QueryEval, group: np.ndarray, mode: str | None, th: float, budget) -> dict:
@@ -81,14 +82,18 @@ def run(args, data: dict, fitted, console) -> int:
                 model, infos[h] = fitted(household, train, p)
                 names = _tune_names(model, train_names, args.tune_days)
                 tune_days = select_days(train, [n for n in names if n in {d.name for d in train}], "training days")
+                held = set(getattr(model, "summary", {}).get("val_days", []) or []) | {d.name for d in tune_days}
+                answer_days = [d for d in train if d.name not in held]  # what the model itself was fitted on
                 progress.update(task, description=f"{h} @ {p:g} %: tuning days {names[0]}–{names[-1]}")
                 tune[h] = evaluate_queries(model, household, tune_days, p, args.seed, QueryConfig(),
-                                           cache=args.query_cache)
+                                           cache=args.query_cache, answer_days=answer_days)
                 progress.update(task, description=f"{h} @ {p:g} %: scored days")
                 test[h] = evaluate_queries(model, household, days, p, args.seed, QueryConfig(),
-                                           on_day=lambda d: progress.advance(task, 2), cache=args.query_cache)
+                                           on_day=lambda d: progress.advance(task, 2), cache=args.query_cache,
+                                           answer_days=answer_days)
                 groups[h], _ = breakdown.object_consistency(household, train, args.consistency)
-                infos[h].update(tune_days=[d.name for d in tune_days], seconds=round(test[h].seconds, 1))
+                infos[h].update(tune_days=[d.name for d in tune_days], seconds=round(test[h].seconds, 1),
+                                answer_days=f"{answer_days[0].name}-{answer_days[-1].name}" if answer_days else None)
                 console.log(f"household {h} @ {p:g} %: {len(days)} scored days with queries in {test[h].seconds:.1f} s")
         run_ = {"households": infos, "modes": {}}
         plain = _macro([_f1s(test[h], groups[h], None, np.inf, None) for h in test])

@@ -10,7 +10,9 @@
   object's row of the fed-back soft graph is blended towards the answer at that step.
 - Any other predictor (count baselines): object questions only, conditioned on the object itself.
 In every case the asked object's own distribution is then conditioned exactly
-(`Beliefs.answer_object`): the oracle's answer is a fact about it.
+(`Beliefs.answer_object`): the oracle's answer is a fact about it; and, once `fit_answers` has
+counted training days, every other object's move odds are updated by how that answer goes with its
+moves there (hearth.queries.likelihood).
 
 The rollouts here re-use the networks' public modules (dynamics, decode, encoders, step) and mirror
 their `rollout` loops, adding the injection; nothing in hearth.model is changed.
@@ -55,6 +57,25 @@ class QueryModel:
 
     def __init__(self, predictor: Predictor):
         self.predictor = predictor
+        self.likelihood = None  # AnswerLikelihood: how an answer bears on the other objects
+
+    def fit_answers(self, household: Household, days: list[Day]) -> "QueryModel":
+        """Count, on training days, how each answer bears on every object (hearth.queries.likelihood)."""
+        from .likelihood import AnswerLikelihood
+
+        self.likelihood = AnswerLikelihood(household, days)
+        return self
+
+    def _with_answer(self, post: Beliefs, a: Asked) -> Beliefs:
+        """The asked object conditioned exactly; the others by the training days' likelihood ratio."""
+        if self.likelihood is not None:
+            from dataclasses import replace
+
+            from .likelihood import update
+
+            ratio = self.likelihood.ratios(a.kind, a.obj, a.moves, a.activity)
+            post = replace(post, dist=update(post.dist, post.cur, ratio))
+        return post.answer_object(a.obj, a.moves) if a.kind == OBJECT else post
 
     def prepare(self, household: Household, day: Day):
         return {"household": household, "day": day}
@@ -65,16 +86,17 @@ class QueryModel:
         return [from_relocations(rel, i, day.location[int(r), h.movable]) for i, r in enumerate(refs)]
 
     def conditioned(self, ctx, base: dict[int, Beliefs], asked: list[Asked]) -> list[Beliefs]:
-        return [base[a.ref].answer_object(a.obj, a.moves) for a in asked]
+        return [self._with_answer(base[a.ref], a) for a in asked]
 
 
 class NeuralQueryModel(QueryModel):
     """SLaTe-PRO and STOT (hearth.model.neural predictors)."""
 
-    def __init__(self, predictor: Predictor, alpha: float = ALPHA, batch: int = 512):
+    def __init__(self, predictor: Predictor, alpha: float = ALPHA, batch: int = 512, alpha_object: float | None = None):
         super().__init__(predictor)
         self.net, self.vocab, self.prior = predictor.net, predictor.vocab, predictor.prior
         self.alpha, self.batch = alpha, batch
+        self.alpha_object = alpha if alpha_object is None else alpha_object  # latent weight of object answers
         self.is_slatepro = hasattr(self.net, "act_emb")
         self.kinds = (ACTIVITY, OBJECT) if self.is_slatepro else (OBJECT,)
         self.first_move = getattr(self.net.cfg, "relocation", "least_stay") == "first_move"
@@ -125,7 +147,7 @@ class NeuralQueryModel(QueryModel):
             refs = np.array([a.ref for a in chunk])
             out = self._rollout(ctx, refs, (chunk, base))
             for a, b in zip(chunk, self._beliefs(ctx, refs, out)):
-                result.append(b.answer_object(a.obj, a.moves) if a.kind == OBJECT else b)
+                result.append(self._with_answer(b, a))
         return result
 
     # ---- rollouts with an injected answer ----
@@ -180,7 +202,8 @@ class NeuralQueryModel(QueryModel):
                     cur[torch.arange(len(rows)), inj_obj[1][rows]] = F.one_hot(inj_obj[2][rows], S).float()
                     adj = soft_adjacency(fixed, net.movable, net.cand, cur)
                     target[rows] = net.encode_objects(prev, adj, dt.minutes[starts[rows]] + 10 * k)
-                zk = torch.where(hit[:, None], (1 - self.alpha) * zk + self.alpha * target, zk)
+                a = torch.where(inj_obj[0], self.alpha_object, self.alpha)[:, None]
+                zk = torch.where(hit[:, None], (1 - a) * zk + a * target, zk)
             seq = torch.where((torch.arange(H + WINDOWS) == H + k - 1)[None, :, None], zk[:, None], seq)
             lg, lf = net.decode(state, ref_state, fixed, zk, dt.minutes[starts] + 10 * k, k, prior[:, k - 1],
                                 dt.since_move[starts])
@@ -230,7 +253,8 @@ class NeuralQueryModel(QueryModel):
         for k in range(1, WINDOWS + 1):
             state = net.step(state, fixed, dt.minutes[starts] + 10 * (k - 1), prior[:, k - 1]).softmax(-1)
             for i, m, s in rows.get(k, []):  # the object's row of the fed-back graph towards the answer
-                state[i, m] = (1 - self.alpha) * state[i, m] + self.alpha * F.one_hot(torch.tensor(s), net.S).float()
+                a = self.alpha_object
+                state[i, m] = (1 - a) * state[i, m] + a * F.one_hot(torch.tensor(s), net.S).float()
             out.append(state)
         assert len(out) == WINDOWS and out[0].shape[0] == B
         return {"marg": torch.stack(out, 1)}
@@ -263,8 +287,8 @@ def _next_activity(act: np.ndarray, last: int, idle: int) -> tuple[np.ndarray, f
     return q, float(np.clip(new[k], 0.0, 1.0)), p.argmax(0) + 1
 
 
-def query_model(predictor: Predictor, alpha: float = ALPHA) -> QueryModel:
+def query_model(predictor: Predictor, alpha: float = ALPHA, alpha_object: float | None = None) -> QueryModel:
     """The adapter for a fitted predictor."""
     if getattr(predictor, "net", None) is not None and hasattr(predictor, "vocab"):
-        return NeuralQueryModel(predictor, alpha)
+        return NeuralQueryModel(predictor, alpha, alpha_object=alpha_object)
     return QueryModel(predictor)

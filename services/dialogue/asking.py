@@ -17,25 +17,30 @@ from hearth.msgs import Answer, Question, QuestionKind
 _ids = itertools.count(1)
 
 
-def asker(household, options: dict):
-    """hearth.queries.Asker for the model the logic will install (built lazily per model)."""
+def asker(household, options: dict, days=None):
+    """hearth.queries.Asker for the model the logic will install (built lazily per model); `days()`
+    gives the observed days on which how answers bear on other objects is counted."""
     from hearth.queries import QueryConfig
 
     config = QueryConfig(**{k: tuple(v) if k == "kinds" else v for k, v in options.items()})
-    return _LazyAsker(config)
+    return _LazyAsker(config, days)
 
 
 class _LazyAsker:
     """Builds the QueryPolicy for whichever model is installed (a refit swaps the model)."""
 
-    def __init__(self, config):
-        self.config, self._model, self._asker = config, None, None
+    def __init__(self, config, days=None):
+        self.config, self.days, self._model, self._asker = config, days, None, None
 
     def _for(self, model, household):
         from hearth.queries import Asker, QueryPolicy, query_model
 
         if model is not self._model:
-            self._model, self._asker = model, Asker(QueryPolicy(query_model(model), household, self.config))
+            qm = query_model(model)
+            observed = list(self.days() if self.days else [])
+            if observed:
+                qm.fit_answers(household, observed)
+            self._model, self._asker = model, Asker(QueryPolicy(qm, household, self.config))
         return self._asker
 
     def choose(self, model, household, day, ref, rel):

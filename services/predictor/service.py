@@ -85,7 +85,7 @@ class PredictorService(Service):
             from services.dialogue.asking import asker
 
             try:
-                self.logic.questions = asker(self.household, dict(cfg.questions))
+                self.logic.questions = asker(self.household, dict(cfg.questions), days=lambda: self.logic.days)
             except (TypeError, ValueError) as e:
                 raise ConfigError(f"predictor questions: {e}") from None
 

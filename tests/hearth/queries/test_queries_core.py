@@ -81,3 +81,23 @@ def test_oracle_follows_evaluation_md():
         a = oracle_answer(h, day, int(r), "activity")
         window = [int(x) for x in day.activity[r:r + 3] if x != idle and x != day.activity[r - 1]]
         assert a == (h.activities[window[0]] if window else "none")
+
+
+def test_answer_likelihood_from_training_days():
+    from hearth.queries.likelihood import AnswerLikelihood, update
+
+    h = load_household(HOMER_A)
+    days = load_days(HOMER_A, h, names=[f"{i:03d}" for i in range(10)])
+    lk = AnswerLikelihood(h, days)
+    names = list(h.names(h.movable))
+    bowl, fork, book = names.index("bowl"), names.index("fork"), names.index("book")
+    yes = lk.ratios("object", bowl, True)
+    assert yes[bowl] > 5 and lk.ratios("object", bowl, False)[bowl] < 0.5  # an answer about the bowl is about it
+    assert yes[fork] > yes[book]  # the cutlery goes with the bowl more than the book does
+    meal = lk.ratios("activity", activity=h.activity_index["breakfast"])
+    assert meal[bowl] > 1 and lk.ratios("activity")[bowl] < meal[bowl]  # "none" says less about the bowl
+    b = _beliefs(np.random.default_rng(2))
+    d = update(b.dist, b.cur, np.array([4.0, 1.0, 0.25, 1.0]))
+    assert np.allclose(d.sum(-1), 1.0) and np.allclose(d[:, 1], b.dist[:, 1])
+    p0, p1 = 1 - b.dist[2, 0, 0], 1 - d[2, 0, 0]
+    assert p1 / (1 - p1) == pytest.approx(4 * p0 / (1 - p0))  # Bayes on the odds
