@@ -42,6 +42,11 @@ CLOUD_PORT, HUB_PORT = 7448, 7447
 # Advanced publishers/subscribers (link-outage recovery) talk on <key>/@adv/...: '**' does not
 # match a verbatim '@adv' chunk, so every allowed key also allows its @adv sub-keys.
 ADV = "/@adv/**"
+# A dead WAN path that still looks open (no resets, TCP backing up) holds every lossless publisher
+# on the hub until zenoh gives up on the link: 5 s by default (measured: a 5.0 s gap in local
+# delivery). The hub closes a link blocked for longer than this instead (then relinks, and the
+# cloud recovers what it missed); measured gap with 1 s: ~1 s.
+BLOCK_CLOSE_US = 1_000_000
 
 
 def load_contracts(path: Path = DEPLOY / "contracts.yaml") -> dict:
@@ -206,7 +211,8 @@ def new_home(home: str, root: Path, *, cloud_host: str = "localhost", hub_host: 
                     "retry": {"period_init_ms": 1000, "period_max_ms": 8000, "period_increase_factor": 2}},
         "scouting": {"multicast": {"enabled": False}},
         "transport": {"auth": {"usrpwd": {"dictionary_file": str(hub_dir / "users.txt")}},
-                      "link": {"tls": _tls(hub_dir, "hub", listen=False, connect=True)}},
+                      "link": {"tls": _tls(hub_dir, "hub", listen=False, connect=True),
+                               "tx": {"queue": {"congestion_control": {"block": {"wait_before_close": BLOCK_CLOSE_US}}}}}},
         "access_control": hub_acl(home, contracts),
     }
     files = {"hub": _write_json(hub_dir / "hub.json5", f"Hub router of home {home} (deploy/new_home.py).", hub)}

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from hearth.bus import BusError, ZenohBus, keys
-from hearth.msgs import ActivityObservation, RobotTask
+from hearth.msgs import ActivityObservation, Relation, RobotTask, SceneGraph
 from hearth.runtime.processes import free_port
 
 REPO = Path(__file__).resolve().parents[2]
@@ -160,3 +160,34 @@ def test_secure_link_cut_and_restored_recovers_the_outage(deployment, wait_until
         d.link.restore()
         assert wait_until(lambda: len(got) == 25, 30), (got, cloud.stats.missed)
         assert got == list(range(25)) and cloud.stats.missed == 0
+
+
+def test_black_holed_link_stalls_the_hub_at_most_a_second(deployment, wait_until):
+    """A WAN path that goes dead without a reset: TCP backs up into the hub router. Local delivery
+    pauses at most ~BLOCK_CLOSE_US (zenoh's default would be 5 s), then goes on without the cloud."""
+    d, root = deployment, deployment.root
+    graph = SceneGraph(relations=[Relation(object=f"object_{i}", parent="kitchen_counter", confidence=1.0)
+                                  for i in range(100)])  # ~3.5 KB, a real scene graph's size
+    with hub_bus(root, d, "sim") as sim, hub_bus(root, d, "predictor") as local, cloud_bus(root, d) as cloud:
+        arrivals, in_cloud = [], []
+        local.subscribe(keys.scene_graph(HOME, "sim"), SceneGraph, lambda k, m: arrivals.append(time.monotonic()))
+        cloud.subscribe(keys.scene_graph(HOME, "sim"), SceneGraph, lambda k, m: in_cloud.append(1))
+        pub = sim.publisher(keys.scene_graph(HOME, "sim"), SceneGraph)
+        assert pub.wait_for_subscribers(15) and wait_until(lambda: _reaches(pub, graph, in_cloud), 15)
+        t0, cut = time.monotonic(), False
+        while time.monotonic() - t0 < 10.0:  # TCP buffers fill in ~2 s, then the stall would show
+            if not cut and time.monotonic() - t0 > 1.0:
+                d.link.cut(silent=True)
+                cut = True
+            pub.put(graph)
+            time.sleep(0.0002)
+        gaps = [b - a for a, b in zip(arrivals, arrivals[1:])]
+        limit = new_home.BLOCK_CLOSE_US / 1e6
+        assert max(gaps) < limit + 0.6, f"local delivery stalled {max(gaps):.2f} s"
+        assert max(gaps) > 0.5 * limit  # the stall did happen (the link was black-holed, not reset)
+
+
+def _reaches(pub, graph, in_cloud) -> bool:
+    pub.put(graph)
+    time.sleep(0.05)
+    return bool(in_cloud)

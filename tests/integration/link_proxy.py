@@ -2,7 +2,7 @@
 
     with LinkProxy(target_port) as link:      # listens on link.endpoint (tcp/127.0.0.1:<port>)
         link.cut()                            # every relayed connection closed, new ones refused
-        link.cut(silent=True)                 # bytes dropped, connections kept (a black hole)
+        link.cut(silent=True)                 # nothing read or relayed, connections kept (a black hole)
         link.restore()
 
 It relays bytes and nothing else, so TLS runs end to end through it.
@@ -60,17 +60,25 @@ class LinkProxy:
         peer = {a: b, b: a}
         try:
             while not self._stop.is_set():
+                if self._silent:  # read nothing: buffers fill and TCP stalls the senders, as a dead WAN does
+                    if not self._pair_open(a, b):
+                        return
+                    self._stop.wait(0.05)
+                    continue
                 ready, _, _ = select.select([a, b], [], [], 0.1)
                 for s in ready:
                     data = s.recv(65536)
                     if not data:
                         return
-                    if not self._silent:
-                        peer[s].sendall(data)
+                    peer[s].sendall(data)
         except OSError:
             pass
         finally:
             self._close_pair(a, b)
+
+    def _pair_open(self, a, b) -> bool:
+        with self._lock:
+            return (a, b) in self._pairs
 
     def _close_pair(self, a, b) -> None:
         with self._lock:
@@ -84,8 +92,9 @@ class LinkProxy:
             s.close()
 
     def cut(self, silent: bool = False) -> None:
-        """Down. silent=False: connections reset (both ends notice at once). silent=True: traffic
-        vanishes but the sockets stay open (noticed only when zenoh's lease runs out)."""
+        """Down. silent=False: connections reset (both ends notice at once). silent=True: nothing
+        is relayed or even read, the sockets stay open and TCP backs up into the senders (a dead WAN
+        path: noticed only when zenoh's lease runs out)."""
         self._up = False
         if silent:
             self._silent = True
