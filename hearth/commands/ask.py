@@ -82,6 +82,9 @@ def main(argv: list[str]) -> int:
             return reply
 
         bus.serve(terminal_key(args.home), Question, serve)
+        from hearth.bus import keys
+
+        bus.liveliness_token(keys.alive(args.home, "terminal"))  # so others can see someone is there
         print(f"waiting for questions on {terminal_key(args.home)} (Ctrl-C to stop)", flush=True)
         try:
             while not answerer.done.wait(0.5):
