@@ -3,7 +3,7 @@ service configs with access control. Nothing secret is committed: it all goes un
 
     python deploy/new_home.py --home flat1                         # -> deploy/secrets/...
     python deploy/new_home.py --home flat2 --cloud-host cloud.example.org
-    hearth router --config deploy/secrets/flat1/hub.json5          # the home hub router
+    hearth router --config deploy/secrets/flat1/hub.json5          # the home hub router (from the repo root)
     hearth router --config deploy/secrets/cloud/cloud.json5        # the cloud router (all homes)
     hearth run executor --zenoh-config deploy/secrets/flat1/clients/executor.json5 --home flat1
 
@@ -34,6 +34,7 @@ from pathlib import Path
 import yaml
 
 DEPLOY = Path(__file__).resolve().parent
+REPO = DEPLOY.parent
 _spec = importlib.util.spec_from_file_location("hearth_make_certs", DEPLOY / "tls" / "make_certs.py")
 certs = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(certs)
@@ -140,12 +141,20 @@ def cloud_acl(homes: list[str], contracts: dict) -> dict:
     return _acl(entries)
 
 
+def ref(path: Path) -> str:
+    """How a generated config names one of its files: relative to the repository root when inside it
+    (zenoh opens it from the working directory: the repo root here, /app in the container, where
+    deploy/secrets is mounted at the same place), else absolute."""
+    path = Path(path).resolve()
+    return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
+
+
 def _tls(d: Path, stem: str, *, listen: bool, connect: bool) -> dict:
-    tls = {"root_ca_certificate": str(d / "ca.pem"), "enable_mtls": True, "verify_name_on_connect": True}
+    tls = {"root_ca_certificate": ref(d / "ca.pem"), "enable_mtls": True, "verify_name_on_connect": True}
     if listen:
-        tls |= {"listen_certificate": str(d / f"{stem}.pem"), "listen_private_key": str(d / f"{stem}-key.pem")}
+        tls |= {"listen_certificate": ref(d / f"{stem}.pem"), "listen_private_key": ref(d / f"{stem}-key.pem")}
     if connect:
-        tls |= {"connect_certificate": str(d / f"{stem}.pem"), "connect_private_key": str(d / f"{stem}-key.pem")}
+        tls |= {"connect_certificate": ref(d / f"{stem}.pem"), "connect_private_key": ref(d / f"{stem}-key.pem")}
     return tls
 
 
@@ -210,7 +219,7 @@ def new_home(home: str, root: Path, *, cloud_host: str = "localhost", hub_host: 
         "connect": {"endpoints": [f"tls/{cloud_host}:{CLOUD_PORT}"], "timeout_ms": 0, "exit_on_failure": False,
                     "retry": {"period_init_ms": 1000, "period_max_ms": 8000, "period_increase_factor": 2}},
         "scouting": {"multicast": {"enabled": False}},
-        "transport": {"auth": {"usrpwd": {"dictionary_file": str(hub_dir / "users.txt")}},
+        "transport": {"auth": {"usrpwd": {"dictionary_file": ref(hub_dir / "users.txt")}},
                       "link": {"tls": _tls(hub_dir, "hub", listen=False, connect=True),
                                "tx": {"queue": {"congestion_control": {"block": {"wait_before_close": BLOCK_CLOSE_US}}}}}},
         "access_control": hub_acl(home, contracts),

@@ -2,6 +2,7 @@
 certificates, secrets are private files, bad input is a clear error."""
 
 import json
+import os
 import re
 import stat
 import subprocess
@@ -48,3 +49,23 @@ def test_bad_home_id_is_refused(tmp_path):
     r = run("--home", "flat 1", "--secrets", str(tmp_path))
     assert r.returncode == 2 and "home 'flat 1'" in r.stderr
     assert not any(tmp_path.iterdir())
+
+
+def test_configs_inside_the_repo_name_their_files_from_the_repo_root():
+    """deploy/secrets is mounted at /app/deploy/secrets in the containers (WORKDIR /app): paths in the
+    generated configs must be repo-relative to work there too."""
+    import shutil
+
+    root = REPO / "deploy" / "secrets" / f"_pytest_{os.getpid()}"  # git-ignored, removed below
+    try:
+        assert run("--home", "flat1", "--secrets", str(root)).returncode == 0
+        hub = json5(root / "flat1" / "hub.json5")
+        tls = hub["transport"]["link"]["tls"]
+        rel = f"deploy/secrets/{root.name}/flat1/"
+        assert tls["root_ca_certificate"] == rel + "ca.pem" and tls["connect_certificate"] == rel + "hub.pem"
+        assert hub["transport"]["auth"]["usrpwd"]["dictionary_file"] == rel + "users.txt"
+        cloud_tls = json5(root / "cloud" / "cloud.json5")["transport"]["link"]["tls"]
+        assert all(not v.startswith("/") for k, v in cloud_tls.items() if isinstance(v, str))
+        assert all((REPO / v).is_file() for k, v in tls.items() if isinstance(v, str))
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
