@@ -6,7 +6,7 @@
     hearth demo --kill predictor@09:00 --kill executor@12:00   # crash services mid-day: they rejoin
 
 What runs (each a separate process, on a Zenoh router on a free loopback port): the recorder (MCAP
-of everything), activity, predictor, executor, and dialogue/mapping when they exist; then
+of everything), activity, predictor, executor, dialogue (when it exists), mapping (--mapping); then
 
 1. observation: past days (generated for `builtin`, HOMER+ training days for A/B/C) are played
    onto the bus as the simulated home would publish them, without physics; the predictor collects
@@ -14,7 +14,7 @@ of everything), activity, predictor, executor, and dialogue/mapping when they ex
 2. assistance: each day is lived in the pybullet home (`hearth run sim`): the resident follows the
    day's plan, the activity stand-in reports what they do, the predictor predicts every 10 minutes,
    the executor sends the robot to fetch objects before they are needed and return them after use.
-   Scene graphs are the simulator's ground truth unless a mapping service exists.
+   Scene graphs are the simulator's ground truth unless --mapping is given.
 
 At the end (or after Ctrl-C, which stops everything cleanly) the report is computed from the
 recording: per day the predictions, predicted relocations (30-minute window, F1 against the
@@ -69,6 +69,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "fitting; the observation phase is then skipped")
     p.add_argument("--threshold", type=float, default=0.5, help="executor: probability needed to fetch, the "
                                                                 "precision/recall knob (default: %(default)s)")
+    p.add_argument("--lead-window", type=int, default=3, choices=range(1, 7), metavar="1..6",
+                   help="executor: fetch for moves predicted within this many 10-minute ticks; 3 gave more objects "
+                        "ready in time per needless move than the executor's own default 2 on the demo's days "
+                        "(default: %(default)s)")
     p.add_argument("--questions", type=_json, default={"daily_budget": 20}, metavar="JSON",
                    help="when a dialogue service exists: the predictor's question policy (hearth.queries "
                         "QueryConfig options; {} = never ask) (default: %(default)s)")
@@ -81,7 +85,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--kill", type=_kill, action="append", default=[], metavar="SERVICE@HH:MM",
                    help="fault injection: SIGKILL a service at this household time of the first assistance day; "
                         "the demo restarts it and the report shows it rejoined (repeatable)")
-    p.add_argument("--no-optional", action="store_true", help="do not start dialogue/mapping even if they exist")
+    p.add_argument("--no-dialogue", action="store_true", help="do not start the dialogue service (no questions)")
+    p.add_argument("--mapping", action="store_true", help="scene graphs from the mapping service (robot and room "
+                                                          "sensing) instead of the simulator's ground truth; turns "
+                                                          "the camera on (slower)")
     p.add_argument("--camera", action="store_true", help="simulator publishes camera frames (default: only when a "
                                                          "mapping service runs)")
     p.add_argument("--no-plots", action="store_true", help="skip the timeline PNGs")
@@ -102,11 +109,17 @@ def main(argv: list[str]) -> int:
     if args.speed < 0:
         print(f"hearth demo: --speed must be >= 0, got {args.speed}", file=sys.stderr)
         return 2
-    optional = () if args.no_optional else OPTIONAL
-    uses_mapping = "mapping" in optional and "mapping" in registry.available()
+    optional = tuple(s for s in OPTIONAL if not (args.no_dialogue and s == "dialogue"))
+    if args.mapping:
+        if "mapping" not in registry.available():
+            print("hearth demo: --mapping: there is no services/mapping yet", file=sys.stderr)
+            return 2
+        optional += ("mapping",)
+    uses_mapping = "mapping" in optional
     opts = DemoOptions(household=args.household, observe_days=args.observe_days, assist_days=args.assist_days,
                        speed=args.speed, model=args.model, model_options=args.model_options,
-                       checkpoint=args.checkpoint, threshold=args.threshold, questions=args.questions,
+                       checkpoint=args.checkpoint, threshold=args.threshold, lead_window=args.lead_window,
+                       questions=args.questions,
                        seed=args.seed, out=args.out, data=args.data, kills=list(args.kill), optional=optional,
                        camera=args.camera or uses_mapping, plots=not args.no_plots)
     from hearth.model import names as model_names

@@ -22,7 +22,7 @@ from hearth.data import Household  # noqa: E402
 from .report import SCORE_WINDOW, DayReport, resident_moves  # noqa: E402
 from .scenario import DemoDay  # noqa: E402
 
-VERDICT_COLOURS = {"in_time": "#2ca02c", "late": "#ff7f0e", "needless": "#d62728", "failed": "#7f7f7f"}
+VERDICT_COLOURS = {"in_time": "#2ca02c", "late": "#ff7f0e", "needless": "#d62728", "failed": "#9467bd"}
 RETURN_COLOUR = "#1f77b4"
 QUIET = ("idle", "unknown")  # drawn light grey, unlabelled
 MIN_BAR_H = 0.08  # hours: a robot task of a minute or two stays visible

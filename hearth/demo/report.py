@@ -125,7 +125,7 @@ def _minute(stamp_ns: int, day: DemoDay) -> float:
 # One day from the recording
 
 def day_report(messages: list, day: DemoDay, household: Household, seed: int, robot: str = "robot",
-               early_limit_min: float = 60.0) -> DayReport:
+               early_limit_min: float = 60.0, graph_source: str = "sim") -> DayReport:
     """`messages`: the decoded RecordedMessages whose household stamp falls on this day."""
     rep = DayReport(day.label, day.date)
     by_key: dict[str, list] = defaultdict(list)
@@ -144,7 +144,7 @@ def day_report(messages: list, day: DemoDay, household: Household, seed: int, ro
         if 0 <= k < day.day.n_ticks:
             rep.activity_ticks += 1
             rep.activity_right += m.message.label == household.activities[int(day.day.activity[k])]
-    _latencies(rep, by_key)
+    _latencies(rep, by_key, graph_source)
     return rep
 
 
@@ -242,14 +242,14 @@ def _judge_fetches(rep: DayReport, moves: dict[str, list[tuple[float, str]]], ea
             f.verdict = "late"
 
 
-def _latencies(rep: DayReport, by_key: dict[str, list]) -> None:
+def _latencies(rep: DayReport, by_key: dict[str, list], graph_source: str) -> None:
     first: dict[int, object] = {}  # the plain prediction of each tick (a conditioned one waits for an answer)
     for m in sorted(by_key["predictor/prediction"], key=lambda m: m.log_time_ns):
         first.setdefault(m.publish_time_ns, m)
     preds = list(first.values())
     ms = [m.message.latency_ns / 1e6 for m in preds]
     rep.predict_ms_p50, rep.predict_ms_p99 = _pct(ms, 50), _pct(ms, 99)
-    graph_at = {m.publish_time_ns: m.log_time_ns for m in by_key["sim/scene_graph"]}
+    graph_at = {m.publish_time_ns: m.log_time_ns for m in by_key[f"{graph_source}/scene_graph"]}
     g2p = [(m.log_time_ns - graph_at[m.publish_time_ns]) / 1e6 for m in preds if m.publish_time_ns in graph_at]
     rep.graph_to_prediction_ms_p99 = _pct(g2p, 99)
     pred_at = {m.publish_time_ns for m in preds}
@@ -278,14 +278,16 @@ class ProcessCount:
         return None if self.published is None else self.published - self.recorded
 
 
-def count_by_process(messages: list, instances: list[tuple[str, int, float, float | None, str]],
+def count_by_process(messages: list, instances: list[tuple[str, int, float, float | None, str, float | None]],
                      published: dict[tuple[str, int], int]) -> list[ProcessCount]:
-    """Recorded messages per process instance: Header.source == its name, received (recorder's
-    log time) between its start and its end (+2 s). `published[(name, pid)]` counts everything it
-    published, its last (STOPPING) health included."""
+    """Recorded messages per process instance (name, pid, start, end, how it ended, start of the
+    next process of that name): Header.source == its name, received (recorder's log time) between
+    its start and its end + 2 s, or the next one's start if sooner. `published[(name, pid)]` counts
+    every sample it published, its last (STOPPING) health included."""
     out = []
-    for name, pid, t0, t1, how in instances:
-        lo, hi = int(t0 * 1e9), int(((t1 or 1e12) + 2.0) * 1e9)
+    for name, pid, t0, t1, how, next_start in instances:
+        end = (t1 or 1e12) + 2.0
+        lo, hi = int(t0 * 1e9), int(min(end, next_start or end) * 1e9)
         keys: Counter[str] = Counter()
         for m in messages:
             hdr = getattr(m.message, "header", None)

@@ -16,6 +16,8 @@ import datetime as dt
 import json
 import shutil
 import signal
+import subprocess
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -31,7 +33,7 @@ from . import scenario as scenario_mod
 from .supervisor import Supervisor
 
 CORE = ("activity", "predictor", "executor")  # the services the demo cannot run without
-OPTIONAL = ("dialogue", "mapping")  # started when they exist (issues 5 and 7)
+OPTIONAL = ("dialogue",)  # started when it exists (issue 5); mapping (issue 7) only when asked for (--mapping)
 HOME = "demo"
 
 
@@ -45,6 +47,7 @@ class DemoOptions:
     model_options: dict = field(default_factory=dict)
     checkpoint: str = ""
     threshold: float = 0.5  # executor's fetch threshold
+    lead_window: int = 3  # executor: act on moves predicted within this many ticks (see bench_demo / README)
     questions: dict = field(default_factory=lambda: {"daily_budget": 20})  # hearth.queries QueryConfig options
     seed: int = 0
     out: str = "demo_out"
@@ -72,13 +75,14 @@ def run_demo(opts: DemoOptions, console: Console) -> int:
     from .observe import DayReplay, ReplayConfig
 
     t_start = time.monotonic()
-    run_dir = _run_dir(Path(opts.out))
+    run_dir = _run_dir(Path(opts.out).resolve())
     try:
         scen = scenario_mod.build(opts.household, opts.observe_days, opts.assist_days, seed=opts.seed,
                                   data_root=resolve_path(opts.data), out=run_dir)
     except scenario_mod.ScenarioError:
         shutil.rmtree(run_dir, ignore_errors=True)
         raise
+    _link_latest(run_dir)
     present = set(registry.available())
     missing = [s for s in ("recorder", *CORE, "sim") if s not in present]
     if missing:
@@ -89,7 +93,7 @@ def run_demo(opts: DemoOptions, console: Console) -> int:
                   f"{len(scen.household.movable)} movable objects), observe {len(scen.observe)} days, "
                   f"assist {len(scen.assist)}; model {opts.model}; output {run_dir}")
     if "mapping" not in optional:
-        console.print("  scene graphs: the simulator's ground truth (sim/scene_graph; no mapping service)")
+        console.print("  scene graphs: the simulator's ground truth (sim/scene_graph; --mapping for the mapping service's)")
     if "dialogue" not in optional:
         console.print("  questions: none (no dialogue service)")
 
@@ -100,7 +104,8 @@ def run_demo(opts: DemoOptions, console: Console) -> int:
     timing: dict[str, float] = {}
     bus = monitor = None
     try:
-        sup.start("router", ["router", "--config", "deploy/zenoh/hub.json5", "--listen", endpoint, "--no-connect"],
+        sup.start("router", ["router", "--config", str(resolve_path("deploy/zenoh/hub.json5")), "--listen", endpoint,
+                             "--no-connect"],
                   restart=False)
         sup.wait_for_log("router", "router ready", 30)
         common = ["--router", endpoint, "--home", HOME, "--health-period-s", "0.5"]
@@ -182,7 +187,7 @@ def run_demo(opts: DemoOptions, console: Console) -> int:
 
 
 def _run_dir(out: Path) -> Path:
-    """A fresh folder per run (old state or recordings must not leak into this one); out/latest links it."""
+    """A fresh folder per run: old state or recordings must not leak into this one."""
     stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%d-%H%M%S")
     run = out / stamp
     n = 1
@@ -190,14 +195,17 @@ def _run_dir(out: Path) -> Path:
         n += 1
         run = out / f"{stamp}-{n}"
     run.mkdir(parents=True)
-    latest = out / "latest"
+    return run
+
+
+def _link_latest(run: Path) -> None:
+    latest = run.parent / "latest"
     try:
         if latest.is_symlink() or latest.exists():
             latest.unlink()
         latest.symlink_to(run.name)
-    except OSError:
+    except OSError:  # a file system without symlinks: the printed path is enough
         pass
-    return run
 
 
 def _service_args(opts: DemoOptions, scen, run_dir: Path, optional: list[str]) -> dict[str, list[str]]:
@@ -215,11 +223,17 @@ def _service_args(opts: DemoOptions, scen, run_dir: Path, optional: list[str]) -
         "activity": ["--household", household],
         "predictor": predictor,
         "executor": ["--scene-graph-source", graphs, "--threshold", str(opts.threshold),
+                     "--lead-window", str(opts.lead_window),
                      "--state-dir", str(run_dir / "state" / "executor")],
     }
     if "dialogue" in optional:  # the predictor asks when a question is worth it; the simulated resident answers
         out["dialogue"] = ["--household", household, "--answerer", "resident"]
         predictor += ["--questions", json.dumps(opts.questions)]
+    if "mapping" in optional:  # the known map of the home (no object positions), as a survey would give it
+        home_map = run_dir / "home_map.json"
+        subprocess.run([sys.executable, "-m", "sim_robot.home_map", household, str(home_map)], check=True,
+                       stdout=subprocess.DEVNULL)
+        out["mapping"] = ["--map", str(home_map)]
     for name in optional:
         out.setdefault(name, [])
     return out

@@ -34,7 +34,7 @@ def write_report(console: Console, run_dir: Path, scen, opts, sup, monitor, stat
         lo = (day.epoch_day * 1440 + h.start_minute) * NS_PER_MIN
         hi = (day.epoch_day * 1440 + h.end_minute) * NS_PER_MIN
         on_day = [m for m in messages if lo <= m.publish_time_ns <= hi and m.message is not None]
-        rep = day_report(on_day, day, h, opts.seed)
+        rep = day_report(on_day, day, h, opts.seed, graph_source="mapping" if "mapping" in opts.optional else "sim")
         days.append(rep)
         if opts.plots:
             from .plot import day_timeline
@@ -50,15 +50,20 @@ def write_report(console: Console, run_dir: Path, scen, opts, sup, monitor, stat
             plots.append(day_timeline(rep, day, h, recognised, predicted, run_dir / f"day_{day.day.name}.png",
                                       seed=opts.seed))
 
-    instances = [(name, pid, t0_, t1, how) for name, child in sup.children.items() if name not in NOT_COUNTED
-                 for pid, t0_, t1, how in child.instances]
+    instances = []
+    for name, child in sup.children.items():
+        if name in NOT_COUNTED:
+            continue
+        for i, (pid, t0_, t1, how) in enumerate(child.instances):
+            nxt = child.instances[i + 1][1] if i + 1 < len(child.instances) else None  # the next one's start
+            instances.append((name, pid, t0_, t1, how, nxt))
     published = {}
     for name, pid, *_ in instances:
         h_ = monitor.stopped_cleanly(name, pid)
         if h_ is not None:
             # + the STOPPING health itself; queries and replies are not samples: the recorder never sees them
             published[(name, pid)] = int(h_.published) + 1 - int(h_.counters.get("bus_queries", 0))
-    instances.append(("replay", 0, state["bus_pid_start"], time.time(), "demo process"))
+    instances.append(("replay", 0, state["bus_pid_start"], time.time(), "demo process", None))
     published[("replay", 0)] = int(state["bus_published"])
     counts = count_by_process(messages, instances, published)
     outages = _outages(sup, messages)
@@ -89,10 +94,10 @@ def _outages(sup, messages: list) -> list[dict]:
         back = next((x for x in events[i + 1:] if x.name == e.name and x.what == "restarted"), None)
         lo = int(e.wall * 1e9)
         first_after = None
-        if back is not None:
-            after = [m for m in messages if m.log_time_ns > back.wall * 1e9 and m.message is not None
-                     and getattr(m.message, "header", None) is not None and m.message.header.source == e.name
-                     and not m.key.endswith("/health")]
+        if back is not None:  # its own output again; for the recorder: anything recorded again
+            after = [m for m in messages if m.log_time_ns > back.wall * 1e9 and (e.name == "recorder" or (
+                     m.message is not None and getattr(m.message, "header", None) is not None
+                     and m.message.header.source == e.name and not m.key.endswith("/health")))]
             first_after = min(after, key=lambda m: m.log_time_ns) if after else None
         hi = first_after.log_time_ns if first_after is not None else int(time.time() * 1e9)
         others: Counter[str] = Counter()

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -66,7 +67,8 @@ def test_demo_finishes_with_a_report(demo):
     assert demo["code"] == 0, demo["output"][-4000:]
     assert demo["report"] is not None
     (day,) = demo["report"]["days"]
-    assert day["clock_ticks"] == 109  # 06:00 … 24:00, every 10 minutes
+    # 06:00 … 24:00 every 10 minutes = 109 clocks; the few published while the recorder was down are not in it
+    assert 100 <= day["clock_ticks"] <= 109, day
     # the predictor was down for a while, but predicted most of the day's 102 reference ticks
     assert 60 <= day["predictions"] <= 102, day
     assert day["predicted_relocations"] > 0
@@ -120,3 +122,27 @@ def _is_hearth(pid: int) -> bool:
     except OSError:
         return False
     return "zombie" not in status.lower() and b"hearth.cli" in cmdline
+
+
+def test_ctrl_c_stops_everything_cleanly(tmp_path):
+    """SIGINT (what Ctrl-C sends) while the services run: every child stopped, exit 130, no orphans."""
+    proc = subprocess.Popen([sys.executable, "-m", "hearth.cli", "demo", "--observe-days", "2", "--out", str(tmp_path),
+                             "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    seen: set[int] = set()
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            seen.update(_children_of(proc.pid))
+            if len(seen) >= 5:  # router + recorder, activity, predictor, executor (+ dialogue)
+                break
+            time.sleep(0.2)
+        time.sleep(3.0)
+        proc.send_signal(signal.SIGINT)
+        output, _ = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, output[-3000:]
+    assert "interrupted" in output
+    assert len(seen) >= 5, seen
+    assert not [pid for pid in seen if _is_hearth(pid)], "children left running after Ctrl-C"
