@@ -10,6 +10,10 @@
         bus.watch_liveliness(keys.alive_any(home), on_change)            # cb(key, alive: bool)
         bus.alive(keys.alive_any(home))                                  # set of keys alive now
 
+Riding out a link outage (hub-cloud): ZenohBus(..., cache=N) keeps each publisher's last N samples,
+ZenohBus(..., recover=True) subscribers fetch what they missed from those caches after the link
+returns and count what they cannot get back in bus.stats.missed (logged too).
+
 Bad payloads are counted in bus.stats (bad_messages) and dropped with a log line; handler
 exceptions are counted (handler_errors) and logged; neither reaches the bus thread.
 """

@@ -2,7 +2,8 @@
 
     # services/echo/service.py   (plus logic.py: pure code; README.md: the contract)
     @dataclass
-    class EchoConfig(ServiceConfig):                 # home, router, zenoh_config, health_period_s, log_level
+    class EchoConfig(ServiceConfig):                 # home, router, zenoh_config, health_period_s, log_level,
+                                                     # publish_cache, recover (link-outage recovery)
         gain: float = option(1.0, "what it does")    # -> --gain, HEARTH_ECHO_GAIN, `gain:` in --config FILE
 
     class EchoService(Service):
