@@ -191,3 +191,32 @@ def _reaches(pub, graph, in_cloud) -> bool:
     pub.put(graph)
     time.sleep(0.05)
     return bool(in_cloud)
+
+
+def test_sessions_log_in_again_after_a_hub_router_restart(deployment, hearth_process, wait_until):
+    """SIGKILL the secured hub router and start it again: the services' sessions reconnect and
+    authenticate by themselves, the access control applies again, the cloud link comes back."""
+    d, root = deployment, deployment.root
+    with hub_bus(root, d, "executor") as executor, hub_bus(root, d, "sim") as sim, \
+            hub_bus(root, d, "activity") as activity, cloud_bus(root, d) as cloud:
+        tasks, labels = [], []
+        sim.subscribe(keys.robot_task(HOME), RobotTask, lambda k, m: tasks.append(m.task_id))
+        cloud.subscribe(keys.activity_label(HOME), ActivityObservation, lambda k, m: labels.append(m.tick))
+        task_pub = executor.publisher(keys.robot_task(HOME), RobotTask)
+        label_pub = activity.publisher(keys.activity_label(HOME), ActivityObservation)
+        assert task_pub.wait_for_subscribers(15) and label_pub.wait_for_subscribers(15)
+        d.hub.kill()
+        time.sleep(1.0)
+        d.hub = hearth_process(["router", "--config", str(root / HOME / "hub.json5"), "--listen", d.hub_ep,
+                                "--connect", d.link.tls_endpoint])
+        d.hub.wait_for("router ready")
+
+        def flows(i: int) -> bool:
+            task_pub.put(_task(i))
+            label_pub.put(ActivityObservation(tick=i))
+            return wait_until(lambda: i in tasks and i in labels, 0.5)
+
+        assert any(flows(i) for i in range(1, 40)), (tasks, labels)
+        activity.publish(keys.robot_task(HOME), _task(999))  # still refused after the restart
+        time.sleep(0.5)
+        assert 999 not in tasks
