@@ -9,7 +9,7 @@ scores against the simulator's ground truth at every 10-minute tick:
 - relation accuracy: objects whose mapped parent is the true one / objects with a true parent
   (objects in the gripper are counted apart: the graph has no "held" parent);
 - odometry: xy RMSE and max of the lidar pose against the true pose, at every scan;
-- time per sensor frame (scan, room frame, robot frame) on this core: median, p99, max.
+- CPU time per sensor frame (scan, room frame, robot frame) on one core: median, p99, max.
 
   .venv/bin/python benchmarks/bench_mapping.py                          # householdA day 000, whole day
   .venv/bin/python benchmarks/bench_mapping.py --hours 2 --drop-frames 0.5 --blind dining_room_cupboard

@@ -126,6 +126,20 @@ def scene_graph(home: str, source: str = "mapping") -> str:
     return topic(home, source, "scene_graph")
 
 
+def room_camera(home: str, camera: str) -> str:
+    """hearth.v1.CameraFrame of one fixed room camera (lossless PNG, calibrated pose)."""
+    return topic(home, "roomcam", segment(camera, "camera"))
+
+
+def room_camera_any(home: str) -> str:
+    return f"{ROOT}/{segment(home, 'home')}/roomcam/*"
+
+
+def robot_pose(home: str, source: str = "mapping") -> str:
+    """The robot's localised pose (hearth.v1.RobotState, pose field) from the mapping service."""
+    return topic(home, source, "pose")
+
+
 def prediction(home: str) -> str:
     """The predictor's per-tick hearth.v1.Prediction."""
     return topic(home, "predictor", "prediction")

@@ -34,6 +34,7 @@ class Detection:
     y: float
     top: float  # highest lifted point (m)
     bottom: float  # top - the object's height
+    low: float  # lowest lifted point: the object rests on nothing above it
     hx: float  # half extents along the map's x and y (known size; turned 90° when the view says so)
     hy: float
     range_m: float  # distance from the camera
@@ -123,18 +124,37 @@ class ColourDetector:
             z = depth[vs, us].astype(np.float64)
             P = lift(us.astype(np.float64), vs.astype(np.float64), z, frame.K, T)
             top = float(np.percentile(P[:, 2], 98))
-            sx, sy, sz = self.sizes[j]
-            face = P[P[:, 2] >= top - 0.01]  # the top face, when seen: its centre is the object's
-            if len(face) < 5:
-                face = P
-            lo, hi = np.percentile(face[:, :2], 2, axis=0), np.percentile(face[:, :2], 98, axis=0)
-            ex, ey = hi - lo
-            if abs(sx - sy) > 0.02 and (ex - ey) * (sx - sy) < 0:  # lies turned by 90°
-                sx, sy = sy, sx
-            cx, cy = (lo + hi) / 2 if len(face) < len(P) else np.median(face[:, :2], axis=0)
-            out.append(Detection(self.objects[j].name, len(vs), float(cx), float(cy), top, top - float(sz),
-                                 float(sx) / 2, float(sy) / 2, float(np.median(z))))
+            x, y, hx, hy = self._footprint(P, self.sizes[j], T[:2, 3])
+            out.append(Detection(self.objects[j].name, len(vs), x, y, top, top - float(self.sizes[j][2]),
+                                 float(np.percentile(P[:, 2], 2)), hx, hy, float(np.median(z))))
         return out
+
+    @staticmethod
+    def _footprint(P: np.ndarray, size, cam_xy: np.ndarray) -> tuple[float, float, float, float]:
+        """Centre and half extents (map x, y) of a box of known size from its visible points.
+
+        Across the line of sight the visible points span the whole box; along it only the near
+        face is sure to be seen, so the centre lies half a size behind the nearest points. The
+        size across the view also tells whether the box lies turned by 90°.
+        """
+        lo, hi = np.percentile(P[:, :2], 3, axis=0), np.percentile(P[:, :2], 97, axis=0)
+        view = np.median(P[:, :2], axis=0) - cam_xy
+        a = 0 if abs(view[0]) >= abs(view[1]) else 1  # axis most along the line of sight
+        b = 1 - a
+        sx, sy = float(size[0]), float(size[1])
+        across = hi[b] - lo[b]
+        s_b = sx if b == 0 else sy  # as modelled, and turned
+        s_a = sy if b == 0 else sx
+        if abs(across - s_a) < abs(across - s_b):
+            s_a, s_b = s_b, s_a
+        centre = np.empty(2)
+        centre[b] = (lo[b] + hi[b]) / 2
+        sign = 1.0 if view[a] > 0 else -1.0
+        near = lo[a] if sign > 0 else hi[a]
+        centre[a] = near + sign * s_a / 2
+        half = np.empty(2)
+        half[a], half[b] = s_a / 2, s_b / 2
+        return float(centre[0]), float(centre[1]), float(half[0]), float(half[1])
 
     @staticmethod
     def _largest_component(vs: np.ndarray, us: np.ndarray, lossy: bool):

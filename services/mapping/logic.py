@@ -54,15 +54,16 @@ class MappingLogic:
         self.odometry = LidarOdometry(home.obstacles, c.odometry)
         self.T_map_odom = np.eye(4)  # lidar localisation minus wheel odometry, from the last scan
         self.counts: Counter = Counter()
-        self.timings: dict[str, list[float]] = defaultdict(list)  # seconds per sensor frame, by kind
+        # CPU seconds of this thread per sensor frame, by kind (what one core spends, whatever else runs)
+        self.timings: dict[str, list[float]] = defaultdict(list)
         self.last_change_s = -1.0
 
     # ------------------------------------------------------------------ pose
     def on_scan(self, points: np.ndarray, wheel: tuple[float, float, float], stamp_s: float) -> Pose2:
-        t = time.perf_counter()
+        t = time.thread_time()
         pose = self.odometry.register(points, wheel)
         self.T_map_odom = se2(pose.x, pose.y, pose.yaw) @ np.linalg.inv(se2(*wheel))
-        self.timings["scan"].append(time.perf_counter() - t)
+        self.timings["scan"].append(time.thread_time() - t)
         self.counts["scans"] += 1
         return pose
 
@@ -83,11 +84,11 @@ class MappingLogic:
 
     def on_camera(self, frame: Frame, stamp_s: float, robot: bool = False) -> list[str]:
         """One camera frame; returns the objects whose parent changed."""
-        t = time.perf_counter()
+        t = time.thread_time()
         try:
             return self._camera(frame, stamp_s, robot)
         finally:
-            self.timings["robot_frame" if robot else "room_frame"].append(time.perf_counter() - t)
+            self.timings["robot_frame" if robot else "room_frame"].append(time.thread_time() - t)
 
     def _camera(self, frame: Frame, stamp_s: float, robot: bool) -> list[str]:
         weight, trusted = 1.0, True

@@ -3,8 +3,8 @@
 Support: a detection's bottom (its top minus its known height) is compared with the support
 surfaces of the map (shelf boards, table tops, room floors) whose rectangle holds its centre, and
 with the tops of other objects (stacking: the spoon on the bowl). An exact match (within
-`support_tol`) wins, the highest first; with none (the top edge partly hidden), the highest surface
-just below it is taken, flagged inexact.
+`support_tol`) wins, the highest first; with none (the top edge hidden, so the bottom estimate is
+too low), the highest surface below the lowest visible point is taken, flagged inexact.
 
 Memory: one belief per object, so an object is never in two places. A new parent replaces the old
 one after `switch_votes` agreeing observations (one for an exact match). An object that a camera
@@ -113,7 +113,7 @@ class ObjectMemory:
                 best = (float(z[j]), self.surfaces.nodes[k[j]])
         if best is not None:
             return Support(best[1], True)
-        below = z <= d.bottom + c.support_tol
+        below = z <= d.low + c.support_tol
         if not below.any():
             return None
         j = int(np.argmax(np.where(below, z, -np.inf)))

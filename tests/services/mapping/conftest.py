@@ -1,0 +1,23 @@
+import os
+from pathlib import Path
+
+import pytest
+
+HOMER = Path(os.environ.get("HEARTH_HOMER_PLUS", Path(__file__).resolve().parents[4] / "shared" / "homer_plus"))
+
+
+@pytest.fixture(scope="module")
+def sim_home():
+    """(HomeSim of householdA day 000, its room cameras, its HomeMap); skipped without the data."""
+    folder = HOMER / "householdA"
+    if not (folder / "household.json").exists():
+        pytest.skip(f"HOMER+ data not found at {folder}")
+    from services.mapping.homemap import HomeMap
+    from sim_robot.home_map import home_map
+    from sim_robot.room_cameras import room_cameras
+    from sim_robot.sim import HomeSim
+
+    sim = HomeSim.from_folder(folder, "000")
+    cams = room_cameras(sim.world)
+    yield sim, cams, HomeMap.from_dict(home_map(sim.world, sim.lidar.config.height, cams))
+    sim.close()
