@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from hearth.data import Day, Household
+from hearth.data import Day
 
 from . import oracle
 from .world import World
