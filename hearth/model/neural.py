@@ -20,7 +20,8 @@ from hearth.model.base import Predictor, Relocations, register
 from hearth.model.features import CountPrior, Vocabulary, encode_day
 from hearth.model.slatepro import SlatePro, SlateProConfig
 from hearth.model.stot import Stot, StotConfig
-from hearth.model.training import TrainConfig, predict_tensors, split_validation, train
+from hearth.model.training import (TrainConfig, ValidationSet, blend_grid, choose_blend, predict_tensors,
+                                   split_validation, train)
 
 
 def _from_dict(cls, d: dict | None):
@@ -69,6 +70,17 @@ class NeuralPredictor(Predictor):
         self.summary["train_days"] = [d.name for d in train_days]
         self.summary["val_days"] = [d.name for d in val_days]
         self.net.eval()
+
+    def retune(self, household: Household, holdout_days: list[Day]) -> dict:
+        """Choose the prior blend and thresholds again on hold-out days (the network is unchanged);
+        the same step that ends `fit`."""
+        val = ValidationSet(household, self.vocab, self.prior, holdout_days, self.train_config.val_availability,
+                            self.train_config.seed)
+        out = choose_blend(self.net, val, household.activity_index.get("idle", 0), blend_grid(self.net))
+        self.net.eval()
+        self.thresholds, self.blend = np.asarray(out["thresholds"], dtype=np.float64), float(out["blend"])
+        self.summary.update(best_val_f1=out["val_f1"], blend_trials=out["blend_trials"])
+        return out
 
     # ---- inference ----
     def predict_day(self, household: Household, day: Day, refs: np.ndarray) -> Relocations:

@@ -119,6 +119,12 @@ class ValidationSet:
         return float(np.mean(list(per.values()))), per, th
 
 
+def blend_grid(net: nn.Module) -> tuple:
+    """Blend weights to try: only a model that reads the count priors is blended with them (STOT as
+    published does not see them, nor the labels the last-activity table is indexed by)."""
+    return BLEND_GRID if getattr(net.cfg, "use_prior", False) else (0.0,)
+
+
 def choose_blend(net: nn.Module, val: ValidationSet, idle: int, grid=BLEND_GRID) -> dict:
     """The prior blend weight with the best hold-out F1, and its thresholds."""
     trials = []
@@ -190,7 +196,7 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
         if bar:
             bar.stop()
     net.load_state_dict(best["state"])
-    blend = choose_blend(net, val, idle)
+    blend = choose_blend(net, val, idle, blend_grid(net))
     return {"history": history, "best_epoch": best["epoch"], "best_val_f1": blend["val_f1"],
             "network_val_f1": best["f1"], "thresholds": blend["thresholds"], "blend": blend["blend"],
             "blend_trials": blend["blend_trials"], "seconds": time.monotonic() - start,
