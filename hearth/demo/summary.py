@@ -100,11 +100,15 @@ def _outages(sup, messages: list) -> list[dict]:
                      and m.message.header.source == e.name and not m.key.endswith("/health")))]
             first_after = min(after, key=lambda m: m.log_time_ns) if after else None
         hi = first_after.log_time_ns if first_after is not None else int(time.time() * 1e9)
-        others: Counter[str] = Counter()
-        for m in messages:
-            hdr = getattr(m.message, "header", None)
-            if lo <= m.log_time_ns < hi and hdr is not None and hdr.source != e.name and not m.key.endswith("/health"):
-                others[hdr.source] += 1
+        if e.name == "recorder":  # nothing was recorded meanwhile: what the others published shows in Header.seq gaps
+            others = _seq_gaps(messages, lo, hi)
+        else:
+            others = Counter()
+            for m in messages:
+                hdr = getattr(m.message, "header", None)
+                if lo <= m.log_time_ns < hi and hdr is not None and hdr.source != e.name \
+                        and not m.key.endswith("/health"):
+                    others[hdr.source] += 1
         out.append({
             "service": e.name, "killed_wall": e.wall,
             "restarted_after_s": (back.wall - e.wall) if back else None,
@@ -114,6 +118,26 @@ def _outages(sup, messages: list) -> list[dict]:
             "others_meanwhile": dict(others),
         })
     return out
+
+
+def _seq_gaps(messages: list, lo: int, hi: int) -> Counter:
+    """Per source: messages published (Header.seq advanced) between the last recorded before `lo` and
+    the first recorded after `hi`, on keys of processes that lived through it (no seq restart)."""
+    before: dict[str, tuple[int, str]] = {}
+    after: dict[str, int] = {}
+    for m in messages:
+        hdr = getattr(m.message, "header", None)
+        if hdr is None or m.key.endswith("/health"):
+            continue
+        if m.log_time_ns < lo:
+            before[m.key] = (hdr.seq, hdr.source)
+        elif m.log_time_ns >= hi and m.key not in after:
+            after[m.key] = hdr.seq
+    gaps: Counter[str] = Counter()
+    for key, (seq, source) in before.items():
+        if key in after and after[key] > seq:
+            gaps[source] += after[key] - seq - 1
+    return gaps
 
 
 def _hhmm(stamp_ns: int) -> str:

@@ -92,11 +92,17 @@ def test_killed_services_rejoin_while_the_others_carry_on(demo):
             assert outages[name]["others_meanwhile"].get(other, 0) > 0, (name, other, outages[name])
 
 
-def test_observation_phase_recorded_without_loss(demo):
+def test_only_what_was_published_while_the_recorder_was_down_is_missing(demo):
     counts = {m["process"]: m for m in demo["report"]["messages"]}
-    replay = counts["replay"]
+    replay = counts["replay"]  # the observation phase, before any kill: every message recorded
     assert replay["published"] > 4 * 109 * 3  # labels, clocks, truths and graphs of four days
     assert replay["lost"] == 0, replay
+    # the simulator lived through the recorder's outage: what it lost is what Header.seq says it
+    # published meanwhile (+ its health messages, which carry no seq gap of their own)
+    (outage,) = [o for o in demo["report"]["outages"] if o["service"] == "recorder"]
+    sim = counts["sim"]
+    assert outage["others_meanwhile"]["sim"] > 0
+    assert 0 <= sim["lost"] - outage["others_meanwhile"]["sim"] <= 12, (sim, outage)
 
 
 def test_recordings_readable_after_the_recorder_was_killed(demo):
