@@ -71,7 +71,7 @@ class LinkProxy:
                     if not data:
                         return
                     peer[s].sendall(data)
-        except OSError:
+        except (OSError, ValueError):  # closed under us by cut(): ValueError from select on fd -1
             pass
         finally:
             self._close_pair(a, b)
