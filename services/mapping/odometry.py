@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from kiss_icp.config import KISSConfig
 from kiss_icp.kiss_icp import KissICP
+from kiss_icp.mapping import VoxelHashMap
+from kiss_icp.voxelization import voxel_down_sample
 
 
 @dataclass
@@ -34,6 +36,8 @@ class OdometryConfig:
     map_spacing: float = 0.05  # spacing of the points sampled along the known obstacles (m)
     scan_memory: bool = True  # keep registered scans in the voxel map (False: align to the known map only)
     fixed_threshold: float | None = 0.15  # ICP correspondence scale (m); None = KISS-ICP's adaptive one
+    coarse_voxel: float = 0.4  # a first alignment to a coarse voxel map widens the capture range (0 = off)
+    convergence: float = 1e-6  # ICP stops below this step; KISS-ICP's 1e-4 stops early when sliding along walls
     blind_quality_m: float = 2.0  # quality halves every this many metres driven without a scan
 
 
@@ -91,15 +95,23 @@ class LidarOdometry:
         kc.data.max_range, kc.data.min_range, kc.data.deskew = c.max_range, c.min_range, False
         kc.mapping.voxel_size, kc.mapping.max_points_per_voxel = c.voxel_size, c.max_points_per_voxel
         kc.registration.max_num_threads = 1  # one core per service
+        kc.registration.convergence_criterion = c.convergence
         # the adaptive threshold starts at 2 m until the robot has moved: far too loose indoors
         kc.adaptive_threshold.fixed_threshold = c.fixed_threshold
         self.kiss = KissICP(kc)
         self._start = start
         self.map_points = obstacle_points(list(obstacles), c.map_spacing)
+        self.coarse: VoxelHashMap | None = None
         if len(self.map_points):
             self.kiss.local_map.add_points(self.map_points)
+            if c.coarse_voxel > 0:
+                # KISS-ICP looks for correspondences in the neighbouring voxels only, so a 0.1 m map
+                # cannot pull in a pose that is 0.3 m off (after a dropout, or wheel slip)
+                self.coarse = VoxelHashMap(c.coarse_voxel, 1e9, 20)
+                self.coarse.add_points(self.map_points)
         self._wheel_prev: np.ndarray | None = None  # wheel pose at the last scan or prediction
         self._blind_m = 0.0
+        self._sigma = c.fixed_threshold or 0.0
         self.scans = 0
         self.last_correction_m = 0.0  # how far ICP moved the wheel-predicted pose at the last scan
 
@@ -134,6 +146,15 @@ class LidarOdometry:
             self.kiss.last_pose = guess
             self._blind_m += float(np.hypot(self.kiss.last_delta[0, 3], self.kiss.last_delta[1, 3]))
             return self.pose
+        if self.c.fixed_threshold is not None:  # after driving blind, search wider, narrowing scan by scan
+            q = 0.5 ** (self._blind_m / self.c.blind_quality_m)
+            self._sigma = max(self.c.fixed_threshold / max(q, 0.2), self._sigma * 0.8)
+            self.kiss.adaptive_threshold.fixed_threshold = self._sigma
+        if self.coarse is not None:
+            src = voxel_down_sample(points, self.c.coarse_voxel / 2)
+            coarse = self.kiss.registration.align_points_to_map(src, self.coarse, guess, 3 * self.c.coarse_voxel,
+                                                                self.c.coarse_voxel)
+            self.kiss.last_delta = np.linalg.inv(self.kiss.last_pose) @ coarse
         self.kiss.register_frame(points, np.zeros(len(points)))
         x, y, yaw = flatten(self.kiss.last_pose)
         self.kiss.last_pose = se2(x, y, yaw)  # planar base: drop z, roll and pitch
