@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -48,7 +49,8 @@ DATA = Path(__file__).resolve().parents[1].parent / "shared" / "homer_plus"
 @dataclass
 class Degrade:
     drop_frames: float = 0.0  # probability that a camera frame (room or robot) is lost
-    blind: tuple[str, ...] = ()  # room cameras whose images are black all day
+    blind: tuple[str, ...] = ()  # room cameras whose images are black ...
+    blind_after_s: float = 0.0  # ... from this many household seconds into the run on
     lidar_dropout: tuple[float, float] | None = None  # household seconds with no scans (wheel only)
     seed: int = 0
 
@@ -86,6 +88,40 @@ def _jpeg(rgb: np.ndarray, quality: int = 90) -> np.ndarray:
     return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1].copy()
 
 
+class FrameCache:
+    """Re-uses a room camera's last render while nothing in its room moved (the render would be
+    the same pixels); mapping still processes every frame. Keeps a simulated day affordable."""
+
+    def __init__(self, sim, cams):
+        self.sim, self.last = sim, {}
+        lay, h = sim.world.layout, sim.h
+        boxes = {h.nodes[r.node].name: r.box for r in lay.rooms.values()}
+        self.box = {c.name: boxes[c.room] for c in cams}
+        self.renders = self.reuses = 0
+
+    def _state(self, cam) -> tuple:
+        b, w, r = self.box[cam.name], self.sim.world, self.sim.robot
+        inside = lambda x, y, m=0.0: b.x0 - m <= x <= b.x1 + m and b.y0 - m <= y <= b.y1 + m  # noqa: E731
+        objs = []
+        for i, body in w.object_body.items():
+            (x, y, z), q = w.p.getBasePositionAndOrientation(body)
+            if inside(x, y, 0.3):
+                objs.append((i, round(x, 3), round(y, 3), round(z, 3), round(q[2], 3)))
+        robot = (round(r.x, 3), round(r.y, 3), round(r.yaw, 3)) if inside(r.x, r.y, 0.6) else None
+        return tuple(objs), robot
+
+    def capture(self, cam, now):
+        state = self._state(cam)
+        hit = self.last.get(cam.name)
+        if hit is not None and hit[0] == state:
+            self.reuses += 1
+            return hit[1]
+        f = cam.capture(now)
+        self.last[cam.name] = (state, f)
+        self.renders += 1
+        return f
+
+
 def run_day(folder: Path, day: str, hours: float | None = None, drive: bool = True, degrade: Degrade | None = None,
             room_period_s: float = 600.0, robot_camera: bool = True, seed: int = 0, progress: bool = True) -> DayResult:
     deg = degrade or Degrade()
@@ -97,6 +133,7 @@ def run_day(folder: Path, day: str, hours: float | None = None, drive: bool = Tr
         cams = room_cameras(w, RoomCameraConfig(period_s=room_period_s))
         home = HomeMap.from_dict(home_map(w, sim.lidar.config.height, cams))
         logic = MappingLogic(home)
+        cache = FrameCache(sim, cams)
         recept = [i for i in range(h.n_nodes) if not h.nodes[i].movable and w.receptacle_ok(i) is None]
         movable = [int(i) for i in h.movable]
         end_s = sim.clock.end_seconds if hours is None else sim.clock.seconds + hours * 3600
@@ -104,43 +141,48 @@ def run_day(folder: Path, day: str, hours: float | None = None, drive: bool = Tr
         t0 = time.perf_counter()
         with Progress(disable=not progress) as bar:
             job = bar.add_task(f"{h.name} day {day}", total=end_s - start_s)
-            while not sim.done and sim.clock.seconds < end_s:
-                if drive and not sim.robot.busy:
-                    sim.submit("fetch", h.nodes[int(rng.choice(movable))].name, h.nodes[int(rng.choice(recept))].name)
-                out = sim.step()
-                now = out.stamp_s
-                od = out.odometry
-                wheel = (od.x, od.y, od.yaw)
-                logic.on_holding(h.nodes[sim.robot.holding].name if sim.robot.holding is not None else "", now)
-                if out.scan is not None:
-                    s = out.scan
-                    if deg.lidar_dropout and deg.lidar_dropout[0] <= now < deg.lidar_dropout[1]:
-                        pose = logic.on_wheel(wheel, now)
-                    else:
-                        pts = planar_points(s.ranges[0], -math.pi, 2 * math.pi / s.ranges.shape[1])
-                        pose = logic.on_scan(pts, wheel, now)
-                    tx, ty, tyaw = s.pose_truth
-                    res.pose_err.append((now, pose.x - tx, pose.y - ty, (pose.yaw - tyaw + math.pi) % (2 * math.pi) - math.pi))
-                if out.frame is not None and robot_camera and rng.random() >= deg.drop_frames:
-                    f = out.frame
-                    K = (f.intrinsics.fx, f.intrinsics.fy, f.intrinsics.cx, f.intrinsics.cy)
-                    T_odom_cam = yaw_matrix(*wheel) @ f.T_base_cam  # what the robot reports
-                    logic.on_camera(Frame(_jpeg(f.rgb), f.depth, K, T_odom_cam, lossy=True), now, robot=True)
-                if (now - start_s + 30.0) % room_period_s < sim.c.step_s - 1e-9:  # 30 s before each tick
-                    for cam in cams:
-                        if rng.random() < deg.drop_frames:
-                            continue
-                        f = cam.capture(now)
-                        rgb = np.zeros_like(f.rgb) if cam.name in deg.blind else f.rgb
+            try:
+                while not sim.done and sim.clock.seconds < end_s:
+                    if drive and not sim.robot.busy:
+                        sim.submit("fetch", h.nodes[int(rng.choice(movable))].name, h.nodes[int(rng.choice(recept))].name)
+                    out = sim.step()
+                    now = out.stamp_s
+                    od = out.odometry
+                    wheel = (od.x, od.y, od.yaw)
+                    logic.on_holding(h.nodes[sim.robot.holding].name if sim.robot.holding is not None else "", now)
+                    if out.scan is not None:
+                        s = out.scan
+                        if deg.lidar_dropout and deg.lidar_dropout[0] <= now < deg.lidar_dropout[1]:
+                            pose = logic.on_wheel(wheel, now)
+                        else:
+                            pts = planar_points(s.ranges[0], -math.pi, 2 * math.pi / s.ranges.shape[1])
+                            pose = logic.on_scan(pts, wheel, now)
+                        tx, ty, tyaw = s.pose_truth
+                        res.pose_err.append((now, pose.x - tx, pose.y - ty, (pose.yaw - tyaw + math.pi) % (2 * math.pi) - math.pi))
+                    if out.frame is not None and robot_camera and rng.random() >= deg.drop_frames:
+                        f = out.frame
                         K = (f.intrinsics.fx, f.intrinsics.fy, f.intrinsics.cx, f.intrinsics.cy)
-                        logic.on_camera(Frame(rgb, f.depth, K, cam.T_world_cam), now)
-                if out.truth is not None:
-                    _score(res, logic, h, out.truth, now)
-                bar.update(job, completed=now - start_s)
+                        T_odom_cam = yaw_matrix(*wheel) @ f.T_base_cam  # what the robot reports
+                        logic.on_camera(Frame(_jpeg(f.rgb), f.depth, K, T_odom_cam, lossy=True), now, robot=True)
+                    if (now - start_s + 30.0) % room_period_s < sim.c.step_s - 1e-9:  # 30 s before each tick
+                        for cam in cams:
+                            if rng.random() < deg.drop_frames:
+                                continue
+                            f = cache.capture(cam, now)
+                            blind = cam.name in deg.blind and now - start_s >= deg.blind_after_s
+                            rgb = np.zeros_like(f.rgb) if blind else f.rgb
+                            K = (f.intrinsics.fx, f.intrinsics.fy, f.intrinsics.cx, f.intrinsics.cy)
+                            logic.on_camera(Frame(rgb, f.depth, K, cam.T_world_cam), now)
+                    if out.truth is not None:
+                        _score(res, logic, h, out.truth, now)
+                    bar.update(job, completed=now - start_s)
+            except KeyboardInterrupt:  # stopped early (Ctrl-C, SIGTERM): report what was scored
+                res.counts["stopped_at_s"] = sim.clock.seconds
+        res.counts["renders"], res.counts["renders_reused"] = cache.renders, cache.reuses
         res.wall_s = time.perf_counter() - t0
         res.odometer_m = sim.robot.odometer
         res.timings = {k: v for k, v in logic.timings.items()}
-        res.counts = dict(logic.take_counts())
+        res.counts = {**dict(logic.take_counts()), **res.counts}
     finally:
         sim.close()
     return res
@@ -250,6 +292,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, help="write the figures as JSON")
     ap.add_argument("--plot", type=Path, help="PNG of accuracy, confidence, age and pose error over the day")
     a = ap.parse_args(argv)
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     folder = a.data / f"household{a.household}"
     if not (folder / "household.json").exists():
         ap.error(f"no household at {folder}")
