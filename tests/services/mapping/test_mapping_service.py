@@ -2,44 +2,24 @@
 
 import json
 
-import cv2
 import numpy as np
 import pytest
 
 from hearth.bus import InMemoryBus, InMemoryNetwork, keys
-from hearth.msgs import CameraFrame, CameraIntrinsics, Clock, LidarScan, Pose2D, Pose3D, RobotState, SceneGraph
+from hearth.msgs import CameraFrame, Clock, Header, LidarScan, Pose2D, Pose3D, RobotState, SceneGraph
 from hearth.runtime import ConfigError, ServiceRunner, load
 
 from services.mapping.messages import pose_matrix
 from services.mapping.service import MappingService
 from sim_robot.home_map import home_map
+from sim_robot.room_camera_bridge import _quaternion, frame_message
 from sim_robot.world import HELD
 
 BASE_NS = 1_767_571_200_000_000_000  # 2026-01-05 00:00 UTC
 
 
 def room_frame(cam, stamp_s) -> CameraFrame:
-    f = cam.capture(stamp_s)
-    ok, png = cv2.imencode(".png", f.rgb[..., ::-1])
-    mm = np.clip(f.depth * 1000, 0, 65535).astype("<u2")
-    T = cam.T_world_cam
-    q = rotation_to_quat(T[:3, :3])
-    K = f.intrinsics
-    return CameraFrame(header={"stamp_ns": BASE_NS + int(stamp_s * 1e9)}, image=png.tobytes(), image_format="png",
-                       depth=mm.tobytes(), depth_format="u16mm",
-                       intrinsics=CameraIntrinsics(fx=K.fx, fy=K.fy, cx=K.cx, cy=K.cy, width=K.width, height=K.height),
-                       pose=Pose3D(x=T[0, 3], y=T[1, 3], z=T[2, 3], qx=q[0], qy=q[1], qz=q[2], qw=q[3]))
-
-
-def rotation_to_quat(R):
-    w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
-    x = np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2
-    y = np.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2
-    z = np.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2
-    x = np.copysign(x, R[2, 1] - R[1, 2])
-    y = np.copysign(y, R[0, 2] - R[2, 0])
-    z = np.copysign(z, R[1, 0] - R[0, 1])
-    return x, y, z, w
+    return frame_message(cam, cam.capture(stamp_s), Header(stamp_ns=BASE_NS + int(stamp_s * 1e9)))
 
 
 def test_graph_from_room_cameras_and_bad_input(sim_home, tmp_path):
@@ -85,7 +65,7 @@ def test_graph_from_room_cameras_and_bad_input(sim_home, tmp_path):
 
 def test_pose_matrix_round_trip():
     R = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
-    q = rotation_to_quat(R)
+    q = _quaternion(R)
     T = pose_matrix(Pose3D(x=1, y=2, z=3, qx=q[0], qy=q[1], qz=q[2], qw=q[3]))
     assert np.allclose(T[:3, :3], R, atol=1e-9) and np.allclose(T[:3, 3], [1, 2, 3])
 
