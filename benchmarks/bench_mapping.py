@@ -66,6 +66,7 @@ class DayResult:
     per_tick: list = field(default_factory=list)  # (tick, accuracy, mean confidence, mean age s)
     wrong: list = field(default_factory=list)  # (tick, object, mapped, true)
     two_places: int = 0
+    mapped_rows: dict = field(default_factory=dict)  # tick -> parent index of every node, from the mapped graph
     odometer_m: float = 0.0
     timings: dict = field(default_factory=dict)
     counts: dict = field(default_factory=dict)
@@ -217,11 +218,48 @@ def _score(res: DayResult, logic: MappingLogic, h, truth, now: float) -> None:
         if r is not None:
             confs.append(r.confidence)
             ages.append(now - r.last_seen_s)
+    row = np.array(truth.parents, dtype=np.int64)  # fixed nodes: fixed parents; objects: overwritten below
+    prev = res.mapped_rows.get(truth.tick - 1)
+    for i in h.movable:
+        r = mapped.get(h.nodes[int(i)].name)
+        row[int(i)] = h.node_index[r.parent] if r is not None else (prev[int(i)] if prev is not None else row[int(i)])
+    res.mapped_rows[truth.tick] = row
     res.ticks += 1
     res.correct += ok
     res.scored += n
     res.per_tick.append((truth.tick, ok / max(n, 1), float(np.mean(confs)) if confs else 0.0,
                          float(np.mean(ages)) if ages else 0.0))
+
+
+def in_the_loop(folder: Path, day_name: str, res: DayResult, model: str = "lookup", seed: int = 0) -> dict:
+    """30-minute F1 of `model` (trained on days 000-059 with true graphs) on this day, fed the true
+    graphs versus the mapped ones; scored against the true day either way. Tick 0 (before the first
+    camera round) is taken from the true day."""
+    from hearth.data import Day, load_days, load_household
+    from hearth.eval.metrics import count, f1, ground_truth, reference_ticks
+    from hearth.eval.protocol import HEADLINE_WINDOW
+    from hearth.eval.tuning import fit_tuned
+
+    h = load_household(folder)
+    days = load_days(folder, h)
+    true = next(d for d in days if d.name == day_name)
+    loc = np.array(true.location)
+    for k, row in res.mapped_rows.items():
+        if 0 < k < true.n_ticks:
+            loc[k] = row
+    mapped = Day(true.name, true.minutes, true.activity, loc)
+    tuned = fit_tuned(model, h, [d for d in days if d.name < "060"], 100, seed)
+    refs = reference_ticks(true.n_ticks)
+    truth = ground_truth(h, true, refs)
+    out = {}
+    for tag, d in (("truth", true), ("mapped", mapped)):
+        rel = tuned.predictor.predict_day(h, d, refs)
+        out[tag] = float(f1(count(tuned.predictor.decide(rel), rel.dest, truth))[HEADLINE_WINDOW - 1])
+    out["ratio"] = out["mapped"] / out["truth"] if out["truth"] else float("nan")
+    out["rows_differing"] = int((loc[:, h.movable] != np.asarray(true.location)[:, h.movable]).sum())
+    print(f"in the loop ({model}, day {day_name}): F1@30min on true graphs {out['truth']:.4f}, on mapped graphs "
+          f"{out['mapped']:.4f}, ratio {out['ratio']:.3f} ({out['rows_differing']} object-ticks differ from the day's rows)")
+    return out
 
 
 def _stats(v) -> str:
@@ -289,6 +327,7 @@ def main(argv=None) -> int:
     ap.add_argument("--blind", nargs="*", default=[], help="room cameras that see black all day")
     ap.add_argument("--lidar-dropout", help="HH:MM-HH:MM with no scans")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--in-the-loop", metavar="MODEL", help="also score MODEL's F1 on mapped vs true graphs (use a held-out day, e.g. 060)")
     ap.add_argument("--json", type=Path, help="write the figures as JSON")
     ap.add_argument("--plot", type=Path, help="PNG of accuracy, confidence, age and pose error over the day")
     a = ap.parse_args(argv)
@@ -300,6 +339,8 @@ def main(argv=None) -> int:
     res = run_day(folder, a.day, a.hours, not a.no_drive, Degrade(a.drop_frames, tuple(a.blind), drop, a.seed),
                   a.room_period, not a.no_robot_camera, a.seed)
     out = report(res)
+    if a.in_the_loop:
+        out["in_the_loop"] = in_the_loop(folder, a.day, res, a.in_the_loop, a.seed)
     if a.json:
         a.json.write_text(json.dumps(out, indent=1))
     if a.plot:
