@@ -327,7 +327,8 @@ def main(argv=None) -> int:
     ap.add_argument("--blind", nargs="*", default=[], help="room cameras that see black all day")
     ap.add_argument("--lidar-dropout", help="HH:MM-HH:MM with no scans")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--in-the-loop", metavar="MODEL", help="also score MODEL's F1 on mapped vs true graphs (use a held-out day, e.g. 060)")
+    ap.add_argument("--in-the-loop", metavar="MODEL",
+                    help="also score MODEL's F1 on mapped vs true graphs (use a held-out day, e.g. 060)")
     ap.add_argument("--json", type=Path, help="write the figures as JSON")
     ap.add_argument("--plot", type=Path, help="PNG of accuracy, confidence, age and pose error over the day")
     a = ap.parse_args(argv)

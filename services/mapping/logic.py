@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .detection import Detection, Frame, build_detector
+from .detection import Frame, build_detector
 from .homemap import HomeMap
 from .odometry import LidarOdometry, OdometryConfig, Pose2, se2
 from .relations import ObjectMemory, RelationsConfig
@@ -127,7 +127,8 @@ class MappingLogic:
         with np.errstate(divide="ignore", invalid="ignore"):
             u = fx * cam[:, 0] / z + cx
             v = fy * cam[:, 1] / z + cy
-        ok = (z > 0.2) & (u >= 2) & (u < W - 2) & (v >= 2) & (v < H - 2) & (fx * 2 * half / np.maximum(z, 1e-6) >= self.c.expect_min_px)
+        big = fx * 2 * half / np.maximum(z, 1e-6) >= self.c.expect_min_px
+        ok = (z > 0.2) & (u >= 2) & (u < W - 2) & (v >= 2) & (v < H - 2) & big
         out = []
         for k in np.flatnonzero(ok):
             d = frame.depth[int(v[k]), int(u[k])]

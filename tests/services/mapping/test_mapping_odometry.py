@@ -9,7 +9,8 @@ from services.mapping.odometry import LidarOdometry, planar_points
 
 
 def drive(sim, seconds, odo, dropout=None, seed=1):
-    """Drive random fetch tasks for `seconds`; returns [(stamp, xy error, quality)] per scan."""
+    """Drive random fetch tasks for `seconds`; per scan: stamp, xy error, quality, wheel xy error,
+    true x, true y, error x, error y."""
     h, w = sim.h, sim.world
     rng = np.random.default_rng(seed)
     recept = [i for i in range(h.n_nodes) if not h.nodes[i].movable and w.receptacle_ok(i) is None]
@@ -28,7 +29,8 @@ def drive(sim, seconds, odo, dropout=None, seed=1):
         else:
             p = odo.register(planar_points(o.scan.ranges[0], -math.pi, 2 * math.pi / o.scan.ranges.shape[1]), wheel)
         tx, ty, _ = o.scan.pose_truth
-        out.append((o.stamp_s, math.hypot(p.x - tx, p.y - ty), p.quality, math.hypot(wheel[0] - tx, wheel[1] - ty), tx, ty, p.x - tx, p.y - ty))
+        out.append((o.stamp_s, math.hypot(p.x - tx, p.y - ty), p.quality, math.hypot(wheel[0] - tx, wheel[1] - ty),
+                    tx, ty, p.x - tx, p.y - ty))
     return np.asarray(out)
 
 
