@@ -86,9 +86,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fault injection: SIGKILL a service at this household time of the first assistance day; "
                         "the demo restarts it and the report shows it rejoined (repeatable)")
     p.add_argument("--no-dialogue", action="store_true", help="do not start the dialogue service (no questions)")
-    p.add_argument("--mapping", action="store_true", help="scene graphs from the mapping service (robot and room "
-                                                          "sensing) instead of the simulator's ground truth; turns "
-                                                          "the camera on (slower)")
+    p.add_argument("--mapping", action="store_true", help="experimental: scene graphs from the mapping service "
+                                                          "instead of the simulator's ground truth (camera on, slower; "
+                                                          "the simulator does not publish room-camera frames yet, so "
+                                                          "mapping sees only what the robot's camera sees)")
     p.add_argument("--camera", action="store_true", help="simulator publishes camera frames (default: only when a "
                                                          "mapping service runs)")
     p.add_argument("--no-plots", action="store_true", help="skip the timeline PNGs")

@@ -5,7 +5,8 @@ activity uses and where objects live).
 
 Per 10-minute tick k of a day, in the simulator's order: the recogniser's raw labels of the minutes
 up to k (the activity stand-in of sim_robot, same accuracy and confusions as in the simulator),
-the clock of tick k, the true activity and the scene graph of tick k (the day's `location` row).
+the clock of tick k, the true activity and the scene graph of tick k (the day's `location` row; on
+`sim/scene_graph`, or with --mapping on `mapping/scene_graph`, where the services read it).
 The scene graph of tick k waits until the activity service has published its label of tick k, so
 the replay runs as fast as the services keep up and no label arrives after its day has closed.
 Every message carries `Header.source = "replay"`.
@@ -32,6 +33,7 @@ class ReplayConfig:
     activity_period_s: float = 60.0
     seed: int = 0
     label_timeout_s: float = 2.0  # wait at most this long for the activity service's label of a tick
+    graph_source: str = "sim"  # whose scene_graph key the past days' graphs go on: the one the services read
 
 
 class DayReplay:
@@ -44,7 +46,7 @@ class DayReplay:
             accuracy=c.activity_accuracy, period_s=c.activity_period_s, seed=seed))
         self.pub = {
             "clock": bus.publisher(keys.clock(home, "sim"), Clock),
-            "graph": bus.publisher(keys.scene_graph(home, "sim"), SceneGraph),
+            "graph": bus.publisher(keys.scene_graph(home, c.graph_source), SceneGraph),
             "truth": bus.publisher(keys.topic(home, "sim", "activity_truth"), ActivityObservation),
             "raw": bus.publisher(keys.raw_activity(home, c.recogniser), RawActivityLabel),
         }

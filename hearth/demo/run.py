@@ -121,7 +121,8 @@ def run_demo(opts: DemoOptions, console: Console) -> int:
 
         # -- observation ------------------------------------------------------------------------
         state["phase"] = "observing"
-        replay = DayReplay(bus, HOME, scen.household, monitor, ReplayConfig(seed=opts.seed))
+        replay = DayReplay(bus, HOME, scen.household, monitor, ReplayConfig(
+            seed=opts.seed, graph_source="mapping" if "mapping" in optional else "sim"))
         if not replay.wait_for_subscribers(20):
             raise RuntimeError("the services' subscriptions never reached the demo's session")
         t0 = time.monotonic()
