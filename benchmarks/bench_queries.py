@@ -45,7 +45,8 @@ def main() -> None:
         predictor = build(args.model, train_config={"epochs": 1, "threads": 1})
         predictor.fit(h, days[:2], days[2:])
     day = load_days(args.data, h, names=[args.day])[0]
-    policy = QueryPolicy(query_model(predictor), h, QueryConfig())
+    qm = query_model(predictor).fit_answers(h, load_days(args.data, h, names=[f"{i:03d}" for i in range(54)]))
+    policy = QueryPolicy(qm, h, QueryConfig())
     refs = np.linspace(1, day.n_ticks - 7, args.refs).astype(int)
     rows = []
     for r in refs:

@@ -26,7 +26,7 @@ from .metrics import ground_truth, reference_ticks
 from .protocol import tally
 
 MODES = {"free": ("activity", "object"), "object": ("object",), "activity": ("activity",)}
-THRESHOLD_GRID = np.round(np.concatenate([np.arange(0.0, 1.0, 0.05), np.arange(1.0, 3.01, 0.25)]), 3)
+THRESHOLD_GRID = np.round(np.concatenate([np.arange(0.0, 1.0, 0.05), np.arange(1.0, 3.01, 0.1)]), 3)
 
 
 @dataclass
