@@ -248,7 +248,8 @@ class NeuralQueryModel(QueryModel):
         if inject is not None:
             asked, base = inject
             for i, a in enumerate(asked):
-                rows.setdefault(self._object_target(a, base[a.ref])[0], []).append((i, a.obj, self._object_target(a, base[a.ref])[1]))
+                step, slot = self._object_target(a, base[a.ref])
+                rows.setdefault(step, []).append((i, a.obj, slot))
         out = []
         for k in range(1, WINDOWS + 1):
             state = net.step(state, fixed, dt.minutes[starts] + 10 * (k - 1), prior[:, k - 1]).softmax(-1)
