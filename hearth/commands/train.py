@@ -54,6 +54,8 @@ def main(argv: list[str]) -> int:
     console = Console()
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     try:
+        if not args.data.is_dir():
+            raise DataError(str(args.data), "folder", "not found")
         folders = household_folders(args.data)
         if args.household not in folders:
             raise DataError(str(args.data), "household", f"{args.household!r} not found (have {sorted(folders)})")
