@@ -43,7 +43,8 @@ def resident_key(home: str) -> str:
 
 @dataclass
 class DialogueConfig(ServiceConfig):
-    household: str = option("../shared/homer_plus/householdA", "household folder whose activities answers may name")
+    household: str = option("../shared/homer_plus/householdA", "household folder whose activities answers may name, "
+                                                                  "or 'builtin' (the simulated home's)")
     answerer: str = option("resident", f"who answers: {', '.join(answerer_names())}")
     questions_per_hour: int = option(4, "at most this many questions in any hour of household time (0: none)")
     timeout_s: float = option(30.0, "wall seconds to wait for an answer before it counts as no answer")
@@ -57,9 +58,14 @@ class DialogueService(Service):
         super().__init__(bus, config)
         from hearth.data import DataError, load_household
 
-        path = resolve_path(config.household)
         try:
-            self.household = load_household(path.parent if path.name == "household.json" else path)
+            if config.household == "builtin":  # the simulated home's own household (hearth run sim's default)
+                from hearth.data.generator import load_definition
+
+                self.household = load_definition().household
+            else:
+                path = resolve_path(config.household)
+                self.household = load_household(path.parent if path.name == "household.json" else path)
         except DataError as e:
             raise ConfigError(f"dialogue household: {e}") from None
         if config.timeout_s <= 0:
