@@ -71,6 +71,7 @@ def _ask(service, pred, stamp_ns: int) -> None:
         return
     if not answer.answered:
         service.counters["questions_unanswered"] += 1
+        service.log.info("question %r: no usable answer%s; prediction kept", q.text, " (timeout)" if answer.timeout else "")
         return
     with service._lock:
         conditioned = service.logic.answered(pred.day, pred.tick, q, answer.answer)
