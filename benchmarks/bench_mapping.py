@@ -325,6 +325,7 @@ def main(argv=None) -> int:
     ap.add_argument("--room-period", type=float, default=600.0, help="household seconds between room-camera rounds")
     ap.add_argument("--drop-frames", type=float, default=0.0, help="probability a camera frame is lost")
     ap.add_argument("--blind", nargs="*", default=[], help="room cameras that see black all day")
+    ap.add_argument("--blind-after", type=float, default=0.0, help="household minutes into the run before --blind starts")
     ap.add_argument("--lidar-dropout", help="HH:MM-HH:MM with no scans")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--in-the-loop", metavar="MODEL",
@@ -337,7 +338,7 @@ def main(argv=None) -> int:
     if not (folder / "household.json").exists():
         ap.error(f"no household at {folder}")
     drop = tuple(_hhmm(x) for x in a.lidar_dropout.split("-")) if a.lidar_dropout else None
-    res = run_day(folder, a.day, a.hours, not a.no_drive, Degrade(a.drop_frames, tuple(a.blind), drop, a.seed),
+    res = run_day(folder, a.day, a.hours, not a.no_drive, Degrade(a.drop_frames, tuple(a.blind), 60.0 * a.blind_after, drop, a.seed),
                   a.room_period, not a.no_robot_camera, a.seed)
     out = report(res)
     if a.in_the_loop:
