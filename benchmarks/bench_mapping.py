@@ -309,6 +309,10 @@ def plot(res: DayResult, path: Path) -> None:
     print(f"plot: {path}")
 
 
+def _stop(*_) -> None:
+    raise KeyboardInterrupt  # SIGTERM: report the ticks scored so far
+
+
 def _hhmm(s: str) -> float:
     h, m = s.split(":")
     return int(h) * 3600 + int(m) * 60
@@ -333,12 +337,14 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, help="write the figures as JSON")
     ap.add_argument("--plot", type=Path, help="PNG of accuracy, confidence, age and pose error over the day")
     a = ap.parse_args(argv)
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    signal.signal(signal.SIGTERM, _stop)
     folder = a.data / f"household{a.household}"
     if not (folder / "household.json").exists():
         ap.error(f"no household at {folder}")
     drop = tuple(_hhmm(x) for x in a.lidar_dropout.split("-")) if a.lidar_dropout else None
-    res = run_day(folder, a.day, a.hours, not a.no_drive, Degrade(a.drop_frames, tuple(a.blind), 60.0 * a.blind_after, drop, a.seed),
+    degrade = Degrade(drop_frames=a.drop_frames, blind=tuple(a.blind), blind_after_s=60.0 * a.blind_after,
+                      lidar_dropout=drop, seed=a.seed)
+    res = run_day(folder, a.day, a.hours, not a.no_drive, degrade,
                   a.room_period, not a.no_robot_camera, a.seed)
     out = report(res)
     if a.in_the_loop:
