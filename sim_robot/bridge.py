@@ -83,6 +83,8 @@ class SimServiceConfig(ServiceConfig):
     camera: bool = option(True, "publish camera frames")
     jpeg_quality: int = option(90, "JPEG quality of camera images")
     start_delay_s: float = option(1.0, "wall seconds to wait before the day starts (let subscribers connect)")
+    room_cameras: bool = option(False, "also publish the fixed room cameras (PNG, calibrated pose) on "
+                                       "hearth/<home>/roomcam/<camera>, 30 s before every tick (for mapping)")
 
 
 class SimService(Service):
@@ -121,6 +123,10 @@ class SimService(Service):
             "scan": b.publisher(robot_key(home, c.robot, "scan"), LidarScan, lossless=False),
             "camera": b.publisher(robot_key(home, c.robot, "camera"), CameraFrame, lossless=False),
         }
+        self.room_cams = None
+        if c.room_cameras:  # additive (mapping, issue 7): renders on the sim thread, like everything else
+            from .room_camera_bridge import RoomCameraPublisher
+            self.room_cams = RoomCameraPublisher(b, home, self.sim.world, self._h)
         b.subscribe(keys.robot_task(home, c.robot), RobotTask, self.on_task)
         b.serve(resident_ask(home), Question, self.on_question)
         self._thread = threading.Thread(target=self._loop, name="sim-day", daemon=True)
@@ -175,6 +181,8 @@ class SimService(Service):
             out = sim.step()
             sim.robot.updates = []  # out.task_updates has them
             self._publish(out)
+            if self.room_cams is not None:
+                self.counters["room_frames"] += self.room_cams.maybe_publish(out.stamp_s, self.config.step_s)
         self.day_done.set()
         self.log.info("day %s over at %s", sim.day.name, sim.clock.hhmm())
 
