@@ -6,9 +6,9 @@ Pure: no bus. The service decodes messages and calls `on_scan`, `on_wheel`, `on_
 Two kinds of camera (the design: see README.md): fixed room cameras, whose pose is calibrated and
 carried in every frame, and the robot's camera, whose frame pose is given in the robot's wheel
 odometry frame and is corrected here with the lidar localisation (`T_map_odom`). Robot frames
-are JPEG and their pose is estimated, so they only confirm or doubt what the memory holds and
-never move an object on their own (`trusted=False`); they are skipped while the pose is poor
-(lidar dropout).
+are JPEG and their pose is estimated, so one robot sighting only confirms or doubts what the
+memory holds; it takes two agreeing ones to move an object (`trusted=False`). They are skipped
+while the pose is poor (lidar dropout).
 """
 
 from __future__ import annotations
