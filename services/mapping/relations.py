@@ -7,7 +7,7 @@ with the tops of other objects (stacking: the spoon on the bowl). An exact match
 too low), the highest surface below the lowest visible point is taken, flagged inexact.
 
 Memory: one belief per object, so an object is never in two places. A new parent replaces the old
-one after `switch_votes` agreeing observations (one for an exact match). An object that a camera
+one after `switch_votes` agreeing observations (one for an exact match from a trusted camera). An object that a camera
 should have seen but did not ("missed") keeps its last place, with lower confidence; so does one
 not seen for long (confidence halves every `half_life_s`), or one in the robot's gripper.
 """
