@@ -1,7 +1,7 @@
 # Who may say and hear what on the home hub: deploy/new_home.py turns this into the hub router's
 # access_control (default deny) and the cloud router's. Each service entry mirrors the contract
 # table of services/<name>/README.md (tests/deploy/test_contracts.py compares them); services with
-# no README yet follow their code (dialogue, sim: sim_robot/bridge.py) or ARCHITECTURE.md (mapping).
+# no README yet follow their code (dialogue, sim: sim_robot/bridge.py).
 #
 # <home> is the home id; '*' is one key segment, '**' any number. Every service also publishes
 # hearth/<home>/<name>/health and holds the liveliness token hearth/<home>/alive/<name>.
@@ -22,9 +22,10 @@ services:
     publishes: [hearth/<home>/executor/task_$*]   # the only sender of robot tasks
   recorder:
     subscribes: [hearth/<home>/**]
-  mapping:
-    subscribes: [hearth/<home>/robot/*]
-    publishes: [hearth/<home>/mapping/scene_graph]
+  mapping:                                        # services/mapping/README.md
+    subscribes: [hearth/<home>/*/scan, hearth/<home>/*/state, hearth/<home>/*/camera,
+                 hearth/<home>/roomcam/*, hearth/<home>/*/clock]
+    publishes: [hearth/<home>/mapping/scene_graph, hearth/<home>/mapping/pose]
   # services/dialogue/service.py: asks the resident (the sim's resident, or a person at `hearth ask`)
   dialogue:
     serves: [hearth/<home>/dialogue/ask]
@@ -37,7 +38,8 @@ services:
   # the resident answering questions. A real robot gets the robot/* part under its own name.
   sim:
     subscribes: [hearth/<home>/executor/task_$*]
-    publishes: [hearth/<home>/sim/*, hearth/<home>/recogniser/raw_activity, hearth/<home>/robot/*]
+    publishes: [hearth/<home>/sim/*, hearth/<home>/recogniser/raw_activity, hearth/<home>/robot/*,
+                hearth/<home>/roomcam/*]
     serves: [hearth/<home>/resident/ask]
   # People and tools on the hub (hearth demo's watcher, dashboards): read everything, say nothing.
   monitor:

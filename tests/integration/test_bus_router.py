@@ -111,7 +111,7 @@ def test_cli_lists_and_explains_commands():
         assert f"  {name} " in out
     for args, text in ((["router", "--help"], "--listen"), (["run", "--help"], "activity"),
                        (["run", "activity", "--help"], "--smoother"), (["run", "--list"], "activity"),
-                       (["demo", "--help"], "--services")):
+                       (["demo", "--help"], "--assist-days")):
         r = subprocess.run([str(hearth), *args], capture_output=True, text=True, timeout=60)
         assert r.returncode == 0 and text in r.stdout, (args, r.stderr)
     r = subprocess.run([str(hearth), "run", "nope"], capture_output=True, text=True, timeout=60)
@@ -140,13 +140,6 @@ def test_fork_after_open_is_refused_in_the_child(zenoh_router):
             pytest.fail("forked child hung")
         assert os.waitstatus_to_exitcode(status) == 0
         bus.publish(keys.clock(HOME), Clock())  # the parent's session still works
-
-
-def test_demo_placeholder_runs_and_stops_cleanly():
-    hearth = Path(sys.executable).with_name("hearth")
-    r = subprocess.run([str(hearth), "demo", "--ticks", "4"], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "hearth/demo/alive/activity" in r.stdout and "'activity': 0" in r.stdout
 
 
 def test_hub_links_to_cloud_with_the_shipped_configs(hearth_process, wait_until):

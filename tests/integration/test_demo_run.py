@@ -132,8 +132,8 @@ def _is_hearth(pid: int) -> bool:
 
 def test_ctrl_c_stops_everything_cleanly(tmp_path):
     """SIGINT (what Ctrl-C sends) while the services run: every child stopped, exit 130, no orphans."""
-    proc = subprocess.Popen([sys.executable, "-m", "hearth.cli", "demo", "--observe-days", "2", "--out", str(tmp_path),
-                             "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen([sys.executable, "-m", "hearth.cli", "demo", "--observe-days", "2", "--assist-days", "5",
+                             "--out", str(tmp_path), "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     seen: set[int] = set()
     deadline = time.monotonic() + 120
     try:
@@ -142,7 +142,7 @@ def test_ctrl_c_stops_everything_cleanly(tmp_path):
             if len(seen) >= 5:  # router + recorder, activity, predictor, executor (+ dialogue)
                 break
             time.sleep(0.2)
-        time.sleep(3.0)
+        time.sleep(1.0)  # five assistance days: the demo cannot finish before the signal
         proc.send_signal(signal.SIGINT)
         output, _ = proc.communicate(timeout=90)
     finally:

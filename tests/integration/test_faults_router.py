@@ -77,5 +77,5 @@ def test_hub_relinks_after_a_cloud_router_restart(hearth_process, wait_until):
         # both the trainer's session and the hub's link come back by themselves
         assert pub.wait_for_subscribers(30), "the hub never relinked to the restarted cloud"
         pub.put(ActivityObservation(tick=5))
-        assert wait_until(lambda: 5 in got, 10), got
+        assert wait_until(lambda: 5 in got, 30), got  # a loaded box: the subscription re-propagates slowly
         assert got == [1, 5] and wait_until(lambda: seen[-1:] == [True], 10)

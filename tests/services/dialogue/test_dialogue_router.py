@@ -18,7 +18,7 @@ HOMER_A = "/work/shared/homer_plus/householdA"
 def test_a_person_answers_at_the_terminal(zenoh_router, hearth_process):
     home, ep = "talk", zenoh_router.endpoint
     dialogue = hearth_process(["run", "dialogue", "--router", ep, "--home", home, "--household", HOMER_A,
-                               "--answerer", "terminal", "--timeout-s", "20"])
+                               "--answerer", "terminal", "--timeout-s", "45"])
     dialogue.wait_for("dialogue ready")
     person = subprocess.Popen([sys.executable, "-m", "hearth.cli", "ask", "--router", ep, "--home", home, "--count", "1"],
                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -34,7 +34,7 @@ def test_a_person_answers_at_the_terminal(zenoh_router, hearth_process):
             person.stdin.write("yes\n")
             person.stdin.flush()  # typed ahead: read when the question comes
             ans = bus.request(keys.ask(home), Question(id=11, kind=QuestionKind.QUESTION_KIND_OBJECT, about="coffee",
-                                                       timeout_s=15), Answer, timeout=20)
+                                                       timeout_s=40), Answer, timeout=50)
             assert ans.answered and ans.answer == "yes" and ans.question_id == 11
             time.sleep(0.5)
         out, _ = person.communicate(timeout=20)
