@@ -15,9 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hearth.data import load_days, load_household
 from hearth.eval.metrics import f1
-from hearth.eval.protocol import HEADLINE_WINDOW, evaluate, parse_day_range, select_days
+from hearth.eval.protocol import HEADLINE_WINDOW, evaluate, validation_split
 from hearth.eval.tuning import fit_tuned
 from hearth.model.neural import load_predictor
 
@@ -35,12 +34,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--write", type=Path, help="markdown file for the table")
     args = ap.parse_args()
-    data = {}
-    for h in "ABC":
-        household = load_household(args.data / f"household{h}")
-        days = load_days(args.data / f"household{h}", household)
-        data[h] = (household, select_days(days, parse_day_range("000-059"), h),
-                   select_days(days, parse_day_range("060-064"), h))
+    data = validation_split(args.data)
     w = HEADLINE_WINDOW - 1
     table: dict[tuple[str, float], dict[str, float]] = {}
     seconds: dict[str, list[float]] = {}

@@ -135,3 +135,20 @@ def select_days(days: list[Day], names: list[str], source: str) -> list[Day]:
     if missing:
         raise DataError(source, "days", f"missing day(s) {missing[:5]}{'…' if len(missing) > 5 else ''}")
     return [have[n] for n in names]
+
+
+def validation_split(root, households: str = "ABC", train: str = "000-059", test: str = "060-064"
+                     ) -> dict[str, tuple[Household, list[Day], list[Day]]]:
+    """{household: (household, training days, scored days)} of a HOMER+ data root (the validation protocol)."""
+    from pathlib import Path
+
+    from hearth.data import load_days, load_household
+
+    out = {}
+    for h in households:
+        folder = Path(root) / f"household{h}"
+        household = load_household(folder)
+        days = load_days(folder, household)
+        out[h] = (household, select_days(days, parse_day_range(train), str(folder)),
+                  select_days(days, parse_day_range(test), str(folder)))
+    return out
