@@ -76,3 +76,25 @@ class PredictionRequest(_message.Message):
     header: _header_pb2.Header
     windows: _containers.RepeatedScalarFieldContainer[int]
     def __init__(self, header: _Optional[_Union[_header_pb2.Header, _Mapping]] = ..., windows: _Optional[_Iterable[int]] = ...) -> None: ...
+
+class ModelCheckpoint(_message.Message):
+    __slots__ = ("header", "schema", "model", "version", "sha256", "format", "vocabulary", "trained_on", "payload")
+    HEADER_FIELD_NUMBER: _ClassVar[int]
+    SCHEMA_FIELD_NUMBER: _ClassVar[int]
+    MODEL_FIELD_NUMBER: _ClassVar[int]
+    VERSION_FIELD_NUMBER: _ClassVar[int]
+    SHA256_FIELD_NUMBER: _ClassVar[int]
+    FORMAT_FIELD_NUMBER: _ClassVar[int]
+    VOCABULARY_FIELD_NUMBER: _ClassVar[int]
+    TRAINED_ON_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_FIELD_NUMBER: _ClassVar[int]
+    header: _header_pb2.Header
+    schema: int
+    model: str
+    version: int
+    sha256: str
+    format: str
+    vocabulary: str
+    trained_on: _containers.RepeatedScalarFieldContainer[str]
+    payload: bytes
+    def __init__(self, header: _Optional[_Union[_header_pb2.Header, _Mapping]] = ..., schema: _Optional[int] = ..., model: _Optional[str] = ..., version: _Optional[int] = ..., sha256: _Optional[str] = ..., format: _Optional[str] = ..., vocabulary: _Optional[str] = ..., trained_on: _Optional[_Iterable[str]] = ..., payload: _Optional[bytes] = ...) -> None: ...
