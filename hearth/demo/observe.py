@@ -3,12 +3,13 @@ without physics, so the services learn from them the way they will run (the pred
 scene graphs and labels into days and fits its model; the executor learns which objects each
 activity uses and where objects live).
 
-Per 10-minute tick k of a day, in the simulator's order: the recogniser's raw labels of the minutes
-up to k (the activity stand-in of sim_robot, same accuracy and confusions as in the simulator),
-the clock of tick k, the true activity and the scene graph of tick k (the day's `location` row; on
-`sim/scene_graph`, or with --mapping on `mapping/scene_graph`, where the services read it).
-The scene graph of tick k waits until the activity service has published its label of tick k, so
-the replay runs as fast as the services keep up and no label arrives after its day has closed.
+Per 10-minute tick k of a day, in the simulator's order: the recogniser's raw labels of tick k-1's
+interval (the minutes from k-1 up to k; the activity stand-in of sim_robot, same accuracy and
+confusions as in the simulator), the clock of tick k, the true activity and the scene graph of tick k
+(the day's `location` row; on `sim/scene_graph`, or with --mapping on `mapping/scene_graph`, where
+the services read it). The clock of tick k closes tick k-1's interval, so the scene graph of tick k
+waits until the activity service has published its label of tick k-1: the replay runs as fast as
+the services keep up and no label arrives after its day has closed.
 Every message carries `Header.source = "replay"`.
 """
 
@@ -65,7 +66,7 @@ class DayReplay:
         t = day.minutes[0] * 60.0
         for k in range(day.n_ticks):
             tick_s = day.minutes[k] * 60.0
-            while t <= tick_s + 1e-9:  # raw labels up to and including the tick's own moment
+            while t < tick_s - 1e-9:  # raw labels of the interval that tick k's clock closes
                 truth = h.activities[int(day.activity[_tick_at(day, t)])]
                 raw = standin.observe(truth, t)
                 if raw is not None:
@@ -78,8 +79,8 @@ class DayReplay:
             self.pub["truth"].put(ActivityObservation(header=self._h(base_ns, tick_s), tick=k, confidence=1.0,
                                                       source="truth",
                                                       label=h.activities[int(day.activity[k])]))
-            # the label of tick k before its scene graph: the last graph of a day closes the day
-            if not self.monitor.wait_label(demo_day.epoch_day, k, self.c.label_timeout_s):
+            # the label of tick k-1 before tick k's scene graph: the last graph of a day closes the day
+            if k and not self.monitor.wait_label(demo_day.epoch_day, k - 1, self.c.label_timeout_s):
                 self.late_labels += 1
             self.pub["graph"].put(self._graph(self._h(base_ns, tick_s), day, k))
             if on_tick is not None:

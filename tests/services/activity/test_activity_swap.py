@@ -1,4 +1,4 @@
-"""Two implementations of the activity contract (smoother = passthrough / majority) swap by config:
+"""Three implementations of the activity contract (smoother = passthrough / majority / confident) swap by config:
 the same recogniser, clock and consumer code run against either, unchanged. In memory here;
 through a real router with `hearth run activity` processes in tests/integration."""
 
@@ -28,13 +28,26 @@ def drive(bus, home: str) -> list[ActivityObservation]:
     return out
 
 
+TICK_NS = 600_000_000_000
+DAY0_NS = 20_000 * 1440 * 60_000_000_000  # a household day's midnight; tick k is 06:00 + k * 10 min
+
+
+def tick_ns(k: int) -> int:
+    return DAY0_NS + 360 * 60_000_000_000 + k * TICK_NS
+
+
 def drive_publish(bus, home: str) -> None:
+    """Clock of tick 0 (the day starts), then per tick k: the raw labels stamped inside its
+    interval, and the clock of tick k+1, which closes it."""
+    bus.publish(keys.clock(home), Clock(header={"stamp_ns": tick_ns(0)}, tick=0))
     for tick, (cam, wear) in enumerate(SCRIPT):
         if cam:
-            bus.publish(keys.raw_activity(home, "cam"), RawActivityLabel(label=cam, confidence=0.9))
+            bus.publish(keys.raw_activity(home, "cam"), RawActivityLabel(
+                header={"stamp_ns": tick_ns(tick) + 60_000_000_000}, label=cam, confidence=0.9))
         if wear:
-            bus.publish(keys.raw_activity(home, "wear"), RawActivityLabel(label=wear, confidence=0.6))
-        bus.publish(keys.clock(home), Clock(header={"stamp_ns": tick * 600_000_000_000}, tick=tick))
+            bus.publish(keys.raw_activity(home, "wear"), RawActivityLabel(
+                header={"stamp_ns": tick_ns(tick) + 300_000_000_000}, label=wear, confidence=0.6))
+        bus.publish(keys.clock(home), Clock(header={"stamp_ns": tick_ns(tick + 1)}, tick=tick + 1))
 
 
 def check_contract(out: list[ActivityObservation], home: str) -> None:
@@ -43,7 +56,7 @@ def check_contract(out: list[ActivityObservation], home: str) -> None:
         assert m.label in VOCAB
         assert 0.0 <= m.confidence <= 1.0
         assert m.header.source == "activity" and m.header.home_id == home
-        assert m.header.stamp_ns == m.tick * 600_000_000_000  # household time of the tick
+        assert m.header.stamp_ns == tick_ns(m.tick + 1)  # published at the clock that closes the tick
 
 
 def run(smoother: str):
@@ -60,7 +73,7 @@ def run(smoother: str):
         runner.stop()
 
 
-@pytest.mark.parametrize("smoother", ["passthrough", "majority"])
+@pytest.mark.parametrize("smoother", ["passthrough", "majority", "confident"])
 def test_each_implementation_meets_the_contract(smoother):
     labels, health = run(smoother)
     assert health.counters["labels_published"] == len(SCRIPT)
@@ -72,13 +85,20 @@ PASSTHROUGH = ["watching_tv", "watching_tv", "nap", "watching_tv", "watching_tv"
 MAJORITY = ["watching_tv", "watching_tv", "watching_tv", "watching_tv", "watching_tv", "watching_tv",
             "reading", "reading", "reading", "unknown"]
 
+# both recognisers sure of "nap" (0.9 + 0.6): a confident change, published on its own tick; silence
+# holds the label (the majority of the last 3 ticks), an unmapped label ("Juggling") does not
+CONFIDENT = ["watching_tv", "watching_tv", "nap", "watching_tv", "watching_tv", "reading", "reading",
+             "reading", "reading", "unknown"]
+
 
 def test_swapping_changes_behaviour_not_wiring():
     assert run("passthrough")[0] == PASSTHROUGH
     assert run("majority")[0] == MAJORITY
+    assert run("confident")[0] == CONFIDENT
 
 
-@pytest.mark.parametrize("smoother, expected", [("passthrough", PASSTHROUGH), ("majority", MAJORITY)])
+@pytest.mark.parametrize("smoother, expected", [("passthrough", PASSTHROUGH), ("majority", MAJORITY),
+                                                ("confident", CONFIDENT)])
 def test_swap_through_a_real_router(zenoh_router, hearth_process, smoother, expected):
     """The same, with the service as its own process (`hearth run activity`) behind a real router."""
     from hearth.bus import ZenohBus
