@@ -14,6 +14,7 @@ scores against the simulator's ground truth at every 10-minute tick:
   .venv/bin/python benchmarks/bench_mapping.py                          # householdA day 000, whole day
   .venv/bin/python benchmarks/bench_mapping.py --hours 2 --drop-frames 0.5 --blind dining_room_cupboard
   .venv/bin/python benchmarks/bench_mapping.py --lidar-dropout 9:00-9:30 --plot mapping.png
+  .venv/bin/python benchmarks/bench_mapping.py --odometry-only          # a whole day of driving: odometry only
 """
 
 from __future__ import annotations
@@ -38,8 +39,8 @@ from services.mapping.homemap import HomeMap  # noqa: E402
 from services.mapping.logic import MappingLogic  # noqa: E402
 from services.mapping.odometry import planar_points  # noqa: E402
 from sim_robot.home_map import home_map  # noqa: E402
-from sim_robot.room_cameras import RoomCameraConfig, room_cameras  # noqa: E402
-from sim_robot.sensors import yaw_matrix  # noqa: E402
+from sim_robot.room_cameras import RoomCameraConfig, ViewWatch, room_cameras  # noqa: E402
+from sim_robot.sensors import CameraConfig, yaw_matrix  # noqa: E402
 from sim_robot.sim import HomeSim, SimConfig  # noqa: E402
 from sim_robot.world import HELD  # noqa: E402
 
@@ -89,52 +90,26 @@ def _jpeg(rgb: np.ndarray, quality: int = 90) -> np.ndarray:
     return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1].copy()
 
 
-class FrameCache:
-    """Re-uses a room camera's last render while nothing in its room moved (the render would be
-    the same pixels); mapping still processes every frame. Keeps a simulated day affordable."""
-
-    def __init__(self, sim, cams):
-        self.sim, self.last = sim, {}
-        lay, h = sim.world.layout, sim.h
-        boxes = {h.nodes[r.node].name: r.box for r in lay.rooms.values()}
-        self.box = {c.name: boxes[c.room] for c in cams}
-        self.renders = self.reuses = 0
-
-    def _state(self, cam) -> tuple:
-        b, w, r = self.box[cam.name], self.sim.world, self.sim.robot
-        inside = lambda x, y, m=0.0: b.x0 - m <= x <= b.x1 + m and b.y0 - m <= y <= b.y1 + m  # noqa: E731
-        objs = []
-        for i, body in w.object_body.items():
-            (x, y, z), q = w.p.getBasePositionAndOrientation(body)
-            if inside(x, y, 0.3):
-                objs.append((i, round(x, 3), round(y, 3), round(z, 3), round(q[2], 3)))
-        robot = (round(r.x, 3), round(r.y, 3), round(r.yaw, 3)) if inside(r.x, r.y, 0.6) else None
-        return tuple(objs), robot
-
-    def capture(self, cam, now):
-        state = self._state(cam)
-        hit = self.last.get(cam.name)
-        if hit is not None and hit[0] == state:
-            self.reuses += 1
-            return hit[1]
-        f = cam.capture(now)
-        self.last[cam.name] = (state, f)
-        self.renders += 1
-        return f
-
-
 def run_day(folder: Path, day: str, hours: float | None = None, drive: bool = True, degrade: Degrade | None = None,
-            room_period_s: float = 600.0, robot_camera: bool = True, seed: int = 0, progress: bool = True) -> DayResult:
+            room_period_s: float = 600.0, robot_camera: bool = True, seed: int = 0, progress: bool = True,
+            cameras: bool = True) -> DayResult:
+    """cameras=False: odometry only (no room cameras, the robot's camera neither used nor rendered
+    beyond a token 32x24 on arrivals), for a whole day of driving in minutes."""
     deg = degrade or Degrade()
     rng = np.random.default_rng([deg.seed, 7])
     res = DayResult()
-    sim = HomeSim.from_folder(folder, day, SimConfig(seed=seed))
+    cfg = SimConfig(seed=seed)
+    if not cameras:
+        cfg.camera_period_s = cfg.parked_camera_period_s = 1e12
+        cfg.camera = CameraConfig(width=32, height=24)
+        robot_camera = False
+    sim = HomeSim.from_folder(folder, day, cfg)
     try:
         h, w = sim.h, sim.world
-        cams = room_cameras(w, RoomCameraConfig(period_s=room_period_s))
+        cams = room_cameras(w, RoomCameraConfig(period_s=room_period_s)) if cameras else []
         home = HomeMap.from_dict(home_map(w, sim.lidar.config.height, cams))
         logic = MappingLogic(home)
-        cache = FrameCache(sim, cams)
+        cache = ViewWatch(w, lambda: (sim.robot.x, sim.robot.y, sim.robot.yaw), cams)
         recept = [i for i in range(h.n_nodes) if not h.nodes[i].movable and w.receptacle_ok(i) is None]
         movable = [int(i) for i in h.movable]
         end_s = sim.clock.end_seconds if hours is None else sim.clock.seconds + hours * 3600
@@ -165,16 +140,16 @@ def run_day(folder: Path, day: str, hours: float | None = None, drive: bool = Tr
                         K = (f.intrinsics.fx, f.intrinsics.fy, f.intrinsics.cx, f.intrinsics.cy)
                         T_odom_cam = yaw_matrix(*wheel) @ f.T_base_cam  # what the robot reports
                         logic.on_camera(Frame(_jpeg(f.rgb), f.depth, K, T_odom_cam, lossy=True), now, robot=True)
-                    if (now - start_s + 30.0) % room_period_s < sim.c.step_s - 1e-9:  # 30 s before each tick
+                    if cams and (now - start_s + 30.0) % room_period_s < sim.c.step_s - 1e-9:  # 30 s before each tick
                         for cam in cams:
                             if rng.random() < deg.drop_frames:
                                 continue
-                            f = cache.capture(cam, now)
+                            f, _ = cache.capture(cam, now)  # the same pixels as a repeat on the bus
                             blind = cam.name in deg.blind and now - start_s >= deg.blind_after_s
                             rgb = np.zeros_like(f.rgb) if blind else f.rgb
                             K = (f.intrinsics.fx, f.intrinsics.fy, f.intrinsics.cx, f.intrinsics.cy)
                             logic.on_camera(Frame(rgb, f.depth, K, cam.T_world_cam), now)
-                    if out.truth is not None:
+                    if out.truth is not None and cams:
                         _score(res, logic, h, out.truth, now)
                     bar.update(job, completed=now - start_s)
             except KeyboardInterrupt:  # stopped early (Ctrl-C, SIGTERM): report what was scored
@@ -271,10 +246,12 @@ def report(res: DayResult) -> dict:
     rmse, mx = res.odometry_rmse()
     e = np.asarray(res.pose_err)
     yaw = float(np.degrees(np.sqrt((e[:, 3] ** 2).mean()))) if len(e) else float("nan")
-    print(f"relation accuracy {res.accuracy:.4f} ({res.correct}/{res.scored} object-ticks over {res.ticks} ticks; "
-          f"{res.held} held, {res.unseen} never seen), objects in two places: {res.two_places}")
+    if res.ticks:
+        print(f"relation accuracy {res.accuracy:.4f} ({res.correct}/{res.scored} object-ticks over {res.ticks} ticks; "
+              f"{res.held} held, {res.unseen} never seen), objects in two places: {res.two_places}")
+    hours = (e[-1, 0] - e[0, 0]) / 3600.0 if len(e) else 0.0
     print(f"odometry xy RMSE {100 * rmse:.2f} cm, max {100 * mx:.2f} cm, yaw RMSE {yaw:.2f} deg over "
-          f"{res.odometer_m:.0f} m driven ({len(e)} scans)")
+          f"{res.odometer_m / 1000:.2f} km driven in {hours:.1f} household hours ({len(e)} scans)")
     for k, v in res.timings.items():
         print(f"time per {k}: {_stats(v)}")
     if res.wrong:
@@ -292,18 +269,20 @@ def plot(res: DayResult, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=False)
     t = np.asarray(res.per_tick)
-    ax[0].plot(t[:, 0], t[:, 1], label="relation accuracy")
-    ax[0].plot(t[:, 0], t[:, 2], label="mean confidence")
-    ax[0].set_xlabel("tick")
-    ax[0].legend()
-    ax[1].plot(t[:, 0], t[:, 3] / 60.0)
-    ax[1].set_ylabel("mean age (min)")
+    fig, ax = plt.subplots(3 if len(t) else 1, 1, figsize=(9, 8 if len(t) else 3), squeeze=False)
+    ax = ax[:, 0]
+    if len(t):  # relations were scored (not --odometry-only)
+        ax[0].plot(t[:, 0], t[:, 1], label="relation accuracy")
+        ax[0].plot(t[:, 0], t[:, 2], label="mean confidence")
+        ax[0].set_xlabel("tick")
+        ax[0].legend()
+        ax[1].plot(t[:, 0], t[:, 3] / 60.0)
+        ax[1].set_ylabel("mean age (min)")
     e = np.asarray(res.pose_err)
-    ax[2].plot((e[:, 0] - e[0, 0]) / 3600.0, 100 * np.hypot(e[:, 1], e[:, 2]))
-    ax[2].set_xlabel("hours")
-    ax[2].set_ylabel("xy error (cm)")
+    ax[-1].plot((e[:, 0] - e[0, 0]) / 3600.0, 100 * np.hypot(e[:, 1], e[:, 2]), lw=0.5)
+    ax[-1].set_xlabel("hours")
+    ax[-1].set_ylabel("xy error (cm)")
     fig.tight_layout()
     fig.savefig(path)
     print(f"plot: {path}")
@@ -326,6 +305,8 @@ def main(argv=None) -> int:
     ap.add_argument("--hours", type=float, help="stop after this many household hours (default: the whole day)")
     ap.add_argument("--no-drive", action="store_true", help="leave the robot parked")
     ap.add_argument("--no-robot-camera", action="store_true")
+    ap.add_argument("--odometry-only", action="store_true",
+                    help="no cameras at all: lidar + wheel odometry only (a whole day of driving in minutes)")
     ap.add_argument("--room-period", type=float, default=600.0, help="household seconds between room-camera rounds")
     ap.add_argument("--drop-frames", type=float, default=0.0, help="probability a camera frame is lost")
     ap.add_argument("--blind", nargs="*", default=[], help="room cameras that see black all day")
@@ -345,7 +326,7 @@ def main(argv=None) -> int:
     degrade = Degrade(drop_frames=a.drop_frames, blind=tuple(a.blind), blind_after_s=60.0 * a.blind_after,
                       lidar_dropout=drop, seed=a.seed)
     res = run_day(folder, a.day, a.hours, not a.no_drive, degrade,
-                  a.room_period, not a.no_robot_camera, a.seed)
+                  a.room_period, not a.no_robot_camera, a.seed, cameras=not a.odometry_only)
     out = report(res)
     if a.in_the_loop:
         out["in_the_loop"] = in_the_loop(folder, a.day, res, a.in_the_loop, a.seed)

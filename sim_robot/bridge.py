@@ -84,7 +84,8 @@ class SimServiceConfig(ServiceConfig):
     jpeg_quality: int = option(90, "JPEG quality of camera images")
     start_delay_s: float = option(1.0, "wall seconds to wait before the day starts (let subscribers connect)")
     room_cameras: bool = option(False, "also publish the fixed room cameras (PNG, calibrated pose) on "
-                                       "hearth/<home>/roomcam/<camera>, 30 s before every tick (for mapping)")
+                                       "hearth/<home>/roomcam/<camera>, 30 s before every tick, changed views "
+                                       "in full and unchanged ones as repeats (for mapping)")
 
 
 class SimService(Service):
@@ -126,7 +127,8 @@ class SimService(Service):
         self.room_cams = None
         if c.room_cameras:  # additive (mapping, issue 7): renders on the sim thread, like everything else
             from .room_camera_bridge import RoomCameraPublisher
-            self.room_cams = RoomCameraPublisher(b, home, self.sim.world, self._h)
+            r = self.sim.robot
+            self.room_cams = RoomCameraPublisher(b, home, self.sim.world, self._h, lambda: (r.x, r.y, r.yaw))
         b.subscribe(keys.robot_task(home, c.robot), RobotTask, self.on_task)
         b.serve(resident_ask(home), Question, self.on_question)
         self._thread = threading.Thread(target=self._loop, name="sim-day", daemon=True)
@@ -166,6 +168,8 @@ class SimService(Service):
         if self._stop.wait(self.config.start_delay_s):
             return
         sim = self.sim
+        if self.room_cams is not None:  # mapping sees the home before the first tick
+            self.counters["room_frames"] += self.room_cams.publish_round(sim.clock.seconds)
         self._publish_tick(sim.truth_now())
         while not self._stop.is_set() and not sim.done:
             while True:

@@ -5,12 +5,17 @@ it, a sink or a microwave, is seen with it), looking down at the piece's open fr
 look at the floor strip along each room's front wall, where things are put down on the floor.
 A room camera is the robot's `Camera` model with a fixed "base" pose: its pose and intrinsics are
 known (installed and calibrated), so mapping lifts its detections without any localisation.
+
+`ViewWatch` renders a camera only when its view may have changed (something in its room moved);
+otherwise the last render is the same pixels (the renderer is deterministic) and is re-used. This
+is what keeps room cameras affordable in a simulated day: most rounds re-use most views.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -26,7 +31,7 @@ class RoomCameraConfig:
     mount_height: float = 2.15  # m above the floor (above the tallest furniture)
     distance: float = 1.8  # how far in front of a piece its camera hangs (less where the room ends)
     floor_span: float = 3.0  # one floor-strip camera per this many metres of strip
-    period_s: float = 120.0  # household seconds between two captures of one camera
+    period_s: float = 600.0  # household seconds between two captures of one camera (one round per tick)
 
 
 @dataclass(frozen=True)
@@ -79,3 +84,46 @@ def room_cameras(world: World, config: RoomCameraConfig | None = None) -> list[R
             out.append(_aimed(world, c, f"{h.nodes[room.node].name}_floor{k}", h.nodes[room.node].name,
                               tx, min(rb.y1 - 0.1, f.y1 + 2.0), tx, (f.y0 + f.y1) / 2, 0.0))
     return out
+
+
+class ViewWatch:
+    """Renders a room camera only when what stands in its room changed since its last render.
+
+    A view's state: every object within 0.3 m of the camera's room box (position at 1 mm,
+    orientation at 1e-3) and the robot's pose when within 0.6 m of it (it drives through doors).
+    Only the robot and the objects move in the simulated home, so an equal state means equal pixels.
+    """
+
+    def __init__(self, world: World, robot_pose: Callable[[], tuple[float, float, float]], cams: list[RoomCamera]):
+        self.world, self.robot_pose = world, robot_pose
+        boxes = {world.h.nodes[r.node].name: r.box for r in world.layout.rooms.values()}
+        self.box = {c.name: boxes[c.room] for c in cams}
+        self.last: dict[str, tuple[tuple, Frame]] = {}
+        self.renders = self.reuses = 0
+
+    def state(self, cam: RoomCamera) -> tuple:
+        b, w = self.box[cam.name], self.world
+
+        def inside(x: float, y: float, m: float) -> bool:
+            return b.x0 - m <= x <= b.x1 + m and b.y0 - m <= y <= b.y1 + m
+
+        objs = []
+        for i, body in w.object_body.items():
+            (x, y, z), q = w.p.getBasePositionAndOrientation(body)
+            if inside(x, y, 0.3):
+                objs.append((i, round(x, 3), round(y, 3), round(z, 3), *(round(v, 3) for v in q)))
+        rx, ry, ryaw = self.robot_pose()
+        robot = (round(rx, 3), round(ry, 3), round(ryaw, 3)) if inside(rx, ry, 0.6) else None
+        return tuple(objs), robot
+
+    def capture(self, cam: RoomCamera, stamp_s: float) -> tuple[Frame, bool]:
+        """(frame, rendered now); a re-used frame keeps the stamp of its render."""
+        state = self.state(cam)
+        hit = self.last.get(cam.name)
+        if hit is not None and hit[0] == state:
+            self.reuses += 1
+            return hit[1], False
+        f = cam.capture(stamp_s)
+        self.last[cam.name] = (state, f)
+        self.renders += 1
+        return f, True

@@ -86,10 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fault injection: SIGKILL a service at this household time of the first assistance day; "
                         "the demo restarts it and the report shows it rejoined (repeatable)")
     p.add_argument("--no-dialogue", action="store_true", help="do not start the dialogue service (no questions)")
-    p.add_argument("--mapping", action="store_true", help="experimental: scene graphs from the mapping service "
-                                                          "instead of the simulator's ground truth (camera on, slower; "
-                                                          "the simulator does not publish room-camera frames yet, so "
-                                                          "mapping sees only what the robot's camera sees)")
+    p.add_argument("--mapping", action="store_true", help="scene graphs from the mapping service instead of the "
+                                                          "simulator's ground truth: the simulator publishes lidar, "
+                                                          "the robot's camera and the room cameras (slower)")
+    p.add_argument("--no-room-cameras", action="store_true", help="with --mapping: no room-camera frames (mapping "
+                                                                  "sees only what the robot's camera sees: far worse)")
     p.add_argument("--camera", action="store_true", help="simulator publishes camera frames (default: only when a "
                                                          "mapping service runs)")
     p.add_argument("--no-plots", action="store_true", help="skip the timeline PNGs")
@@ -122,7 +123,8 @@ def main(argv: list[str]) -> int:
                        checkpoint=args.checkpoint, threshold=args.threshold, lead_window=args.lead_window,
                        questions=args.questions,
                        seed=args.seed, out=args.out, data=args.data, kills=list(args.kill), optional=optional,
-                       camera=args.camera or uses_mapping, plots=not args.no_plots)
+                       camera=args.camera or uses_mapping, room_cameras=uses_mapping and not args.no_room_cameras,
+                       plots=not args.no_plots)
     from hearth.model import names as model_names
 
     if args.model not in model_names():

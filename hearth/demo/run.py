@@ -55,6 +55,7 @@ class DemoOptions:
     kills: list[tuple[str, int]] = field(default_factory=list)  # (service, minute of day) on assistance day 1
     optional: tuple[str, ...] = OPTIONAL  # optional services to start when they exist
     camera: bool = False  # sim camera frames (only mapping uses them)
+    room_cameras: bool = False  # sim room-camera frames, changed views only (mapping's main input)
     fit_timeout_s: float = 600.0
     day_timeout_s: float = 1800.0
     plots: bool = True
@@ -272,7 +273,7 @@ def _live_day(opts: DemoOptions, scen, day, index: int, sup: Supervisor, monitor
     last = scen.household.n_ticks - 1
     args = ["run", "sim", *common, "--household", scen.sim_household, "--day", day.sim_day, "--seed",
             str(opts.seed), "--date", day.date, "--speed", str(opts.speed), "--camera", str(opts.camera).lower(),
-            "--start-delay-s", "1.0"]
+            "--room-cameras", str(opts.room_cameras).lower(), "--start-delay-s", "1.0"]
     sup.start("sim", args, restart=False)
     kills = sorted(opts.kills, key=lambda k: k[1]) if index == 0 else []
     start_min = scen.household.start_minute

@@ -59,6 +59,17 @@ def pose_matrix(p: Pose3D) -> np.ndarray:
     return T
 
 
+REPEAT = "same"  # image_format of a room camera's repeat: `image` holds the stamp_ns of the frame it repeats
+
+
+def repeat_of(msg: CameraFrame) -> int:
+    """The header.stamp_ns of the full frame a repeat (image_format "same") says is unchanged."""
+    try:
+        return int(bytes(msg.image).decode("ascii"))
+    except (UnicodeDecodeError, ValueError):
+        raise BadMessage(f"repeat frame whose image is not a decimal stamp ({len(msg.image)} bytes)") from None
+
+
 def camera_frame(msg: CameraFrame) -> Frame:
     K = msg.intrinsics
     W, H = int(K.width), int(K.height)

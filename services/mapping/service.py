@@ -11,7 +11,7 @@ from hearth.runtime import ConfigError, Service, ServiceConfig, option, resolve_
 
 from services.mapping.homemap import HomeMap, MapError
 from services.mapping.logic import MappingConfig, MappingLogic
-from services.mapping.messages import BadMessage, camera_frame, scan_points, scene_graph
+from services.mapping.messages import REPEAT, BadMessage, camera_frame, repeat_of, scan_points, scene_graph
 
 
 @dataclass
@@ -43,6 +43,7 @@ class MappingService(Service):
         self._lock = threading.Lock()
         self._last_scan_s = -1e18
         self._last_graph_s = -1e18
+        self._room_frames: dict[str, tuple[int, object]] = {}  # room camera key -> (stamp_ns, Frame) of its last full frame
 
     def start(self) -> None:
         h, r, b = self.home, self.config.robot, self.bus
@@ -81,13 +82,30 @@ class MappingService(Service):
         self._camera(msg, robot=True)
 
     def on_room_camera(self, key: str, msg: CameraFrame) -> None:
-        self._camera(msg, robot=False)
-
-    def _camera(self, msg: CameraFrame, robot: bool) -> None:
+        """A full frame, or a repeat of the last one (sim_robot/room_camera_bridge.py): the same
+        image seen again now, processed again (it confirms what it shows, and misses count)."""
+        if msg.image_format != REPEAT:
+            frame = self._camera(msg, robot=False)
+            if frame is not None:
+                self._room_frames[key] = (msg.header.stamp_ns, frame)
+            return
         try:
-            frame = camera_frame(msg)
+            ref = repeat_of(msg)
         except BadMessage as e:
             return self._bad("camera", e)
+        last = self._room_frames.get(key)
+        if last is None or last[0] != ref:  # started after that frame, or it was lost: wait for a full one
+            self.counters["room_repeats_unmatched"] += 1
+            return
+        self.counters["room_repeats"] += 1
+        self._camera(msg, robot=False, frame=last[1])
+
+    def _camera(self, msg: CameraFrame, robot: bool, frame=None):
+        if frame is None:
+            try:
+                frame = camera_frame(msg)
+            except BadMessage as e:
+                return self._bad("camera", e)
         stamp = msg.header.stamp_ns / 1e9
         with self._lock:
             changed = self.logic.on_camera(frame, stamp, robot=robot)
@@ -96,6 +114,7 @@ class MappingService(Service):
         if due:
             self._publish_graph(msg.header.stamp_ns)
             self.counters["graphs_on_change"] += 1
+        return frame
 
     def on_clock(self, key: str, msg: Clock) -> None:
         self._publish_graph(msg.header.stamp_ns)

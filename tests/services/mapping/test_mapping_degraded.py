@@ -38,3 +38,26 @@ def test_clean_and_degraded_hour(bench, sim_home):
     # after the blinding the degraded graph is older and less sure of itself, but still mostly right
     assert b[-1, 3] > c[-1, 3] and b[-1, 2] < c[-1, 2]
     assert bad.accuracy >= 0.9
+
+
+def test_lidar_dropout_while_driving(bench):
+    """Ten minutes without scans while the robot drives fetch tasks: the pose runs on wheels alone,
+    robot-camera frames are dropped while its quality is poor (they cannot move anything), the room
+    cameras keep the graph right, the pose comes back with the scans, and no object is in two places."""
+    folder = bench.DATA / "householdA"
+    if not (folder / "household.json").exists():
+        pytest.skip("no HOMER+ data")
+    from hearth.data import load_household
+
+    start = 60.0 * load_household(folder).start_minute
+    res = bench.run_day(folder, "000", hours=0.5, drive=True, progress=False,
+                        degrade=bench.Degrade(lidar_dropout=(start + 600.0, start + 1200.0)))
+    assert res.two_places == 0 and res.odometer_m > 300
+    assert res.counts.get("wheel_only", 0) > 0 and res.counts.get("robot_frames_poor_pose", 0) > 0
+    e = np.asarray(res.pose_err)
+    err = np.hypot(e[:, 1], e[:, 2])
+    blind = (e[:, 0] >= start + 600.0) & (e[:, 0] < start + 1200.0)
+    after = e[:, 0] >= start + 1260.0
+    assert err[blind].max() > 0.1  # wheels alone drift ...
+    assert float(np.sqrt((err[after] ** 2).mean())) < 0.05  # ... and the map pulls the pose back
+    assert res.accuracy >= 0.95

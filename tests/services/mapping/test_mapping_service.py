@@ -22,14 +22,20 @@ def room_frame(cam, stamp_s) -> CameraFrame:
     return frame_message(cam, cam.capture(stamp_s), Header(stamp_ns=BASE_NS + int(stamp_s * 1e9)))
 
 
-def test_graph_from_room_cameras_and_bad_input(sim_home, tmp_path):
-    sim, cams, _ = sim_home
+def started_mapping(sim, cams, tmp_path, net, home) -> ServiceRunner:
+    """The mapping service on `net`, with the simulated home's map."""
     path = tmp_path / "map.json"
     path.write_text(json.dumps(home_map(sim.world, sim.lidar.config.height, cams)))
-    net, home = InMemoryNetwork(), "flat"
     cfg = load(MappingService.Config, "mapping", env={}, flags={"home": home, "map": str(path)})
     runner = ServiceRunner(MappingService, cfg, InMemoryBus(home, "mapping", net))
     runner.start()
+    return runner
+
+
+def test_graph_from_room_cameras_and_bad_input(sim_home, tmp_path):
+    sim, cams, _ = sim_home
+    net, home = InMemoryNetwork(), "flat"
+    runner = started_mapping(sim, cams, tmp_path, net, home)
     graphs, poses = [], []
     try:
         bus = InMemoryBus(home, "sim", net)
@@ -74,3 +80,42 @@ def test_config_without_map_is_refused():
     cfg = load(MappingService.Config, "mapping", env={}, flags={"home": "flat"})
     with pytest.raises(ConfigError, match="map"):
         MappingService(None, cfg)
+
+
+def test_repeats_refresh_what_their_frame_showed(sim_home, tmp_path):
+    """A room camera's repeat (sim_robot/room_camera_bridge.py) is its last full frame seen again:
+    last-seen times move on; a repeat of a frame mapping never got, or a garbled one, is dropped."""
+    from sim_robot.room_camera_bridge import repeat_message
+
+    sim, cams, _ = sim_home
+    net, home = InMemoryNetwork(), "flat"
+    runner = started_mapping(sim, cams, tmp_path, net, home)
+    graphs = []
+    try:
+        bus = InMemoryBus(home, "sim", net)
+        bus.subscribe(keys.scene_graph(home), SceneGraph, lambda k, m: graphs.append(m))
+        now, later = sim.clock.seconds, sim.clock.seconds + 600
+        for cam in cams:
+            bus.publish(keys.room_camera(home, cam.name), room_frame(cam, now))
+        bus.publish(keys.clock(home), Clock(header={"stamp_ns": BASE_NS + int(now * 1e9)}, tick=0))
+        first = {r.object: r for r in graphs[-1].relations}
+        for cam in cams:
+            f = cam.capture(now)
+            bus.publish(keys.room_camera(home, cam.name),
+                        repeat_message(cam, f, BASE_NS + int(now * 1e9), Header(stamp_ns=BASE_NS + int(later * 1e9))))
+        bus.publish(keys.room_camera(home, cams[0].name),  # refers to a frame never received
+                    repeat_message(cam, f, BASE_NS + 5, Header(stamp_ns=BASE_NS + int(later * 1e9))))
+        bus.publish(keys.room_camera(home, cams[1].name),
+                    CameraFrame(header={"stamp_ns": BASE_NS + int(later * 1e9)}, image=b"x1", image_format="same"))
+        bus.publish(keys.clock(home), Clock(header={"stamp_ns": BASE_NS + int(later * 1e9)}, tick=1))
+        counters = dict(runner.health().counters)
+    finally:
+        runner.stop()
+    second = {r.object: r for r in graphs[-1].relations}
+    movable = {sim.h.nodes[int(i)].name for i in sim.h.movable}
+    assert len(movable & set(first)) > 25
+    assert counters.get("room_repeats") == len(cams) and counters.get("room_repeats_unmatched") == 1
+    assert counters.get("bad_camera") == 1
+    for name in movable & set(first):
+        assert second[name].parent == first[name].parent
+        assert second[name].last_seen_ns == BASE_NS + int(later * 1e9)  # seen again by the repeat

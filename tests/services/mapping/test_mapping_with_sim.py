@@ -50,7 +50,7 @@ def test_mapped_graph_matches_the_simulator(tmp_path, homer_a):
             sim.stop()
             mapping.stop()
     assert len(common) >= 3
-    for stamp in common[1:3]:  # tick 0 comes before the first camera round
+    for stamp in common[:3]:  # tick 0 too: the room cameras send a round before the first tick
         truth, mapped = got["truth"][stamp], got["mapped"][stamp]
         objects = [o for o in truth if o in mapped and truth[o] != mapped[o]]
         assert len(mapped) >= 0.95 * len(truth) and len(objects) <= 1, objects
