@@ -1,7 +1,6 @@
 """The observation phase: past days played onto the bus as the simulated home would publish them,
 without physics, so the services learn from them the way they will run (the predictor collects
-scene graphs and labels into days and fits its model; the executor learns which objects each
-activity uses and where objects live).
+scene graphs and labels into days and fits its model; the executor learns where objects live).
 
 Per 10-minute tick k of a day, in the simulator's order: the recogniser's raw labels of tick k-1's
 interval (the minutes from k-1 up to k; the activity stand-in of sim_robot, same accuracy and

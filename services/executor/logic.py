@@ -5,9 +5,12 @@ predictions and task statuses and publishes the `RobotTask`s it returns. Househo
 minutes throughout (`now`); durations in the config are in ticks of `dt_minutes`.
 
 Rules, in the order they are checked:
-- in use: an object the resident moved within `in_use_ticks`, or one that belongs to the set of the
-  activity going on now (learnt online from which objects move during which activity, or given),
-  is never moved by the robot;
+- in use: what the resident is actually using now is never moved by the robot: an object they
+  moved within `in_use_ticks` (the last scene graph's changes, by default), or one they took out
+  during the activity still going on (moved since the activity label changed to it) and have not
+  put back where it lives. An object merely *likely* to be used by the current activity is not in
+  use: fetching it before the resident reaches for it is the point (that rule, from learnt
+  activity sets, blocked most fetches once many days had been observed);
 - fetch: an object is *wanted* at a destination once p(first move there within `lead_window`)
   >= `threshold` for `confirm` predictions in a row, and stays wanted until p < threshold -
   `hysteresis` (so a flickering prediction does not start and stop tasks); a wanted object not
@@ -15,7 +18,8 @@ Rules, in the order they are checked:
 - return: an object the robot fetched is brought back to where it was before (its usual place, the
   parent it is seen on most; a fetch *to* the usual place needs no return) once it has been used
   (the resident moved it on) and is out of use for `return_after_ticks`, or, unused, once it has
-  been neither due nor predicted for `needless_grace_ticks`; never while it is predicted to move;
+  been neither due nor predicted for `needless_grace_ticks` (and no activity begun since it was
+  delivered is going on: it may be in use where it lies); never while it is predicted to move;
 - one task at a time per robot; after any task on an object, none for `cooldown_ticks`; a fetch
   undone as needless is not repeated for `refetch_hold_ticks`, doubling each time (a model that
   keeps predicting a move that never comes does not make the robot shuttle the object), and an
@@ -29,7 +33,7 @@ from __future__ import annotations
 import itertools
 import logging
 from collections import Counter, defaultdict
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 log = logging.getLogger(__name__)
@@ -46,8 +50,7 @@ class ExecutorConfig:
     lead_window: int = 2  # act on moves predicted within this many ticks (the robot needs the time)
     confirm: int = 1  # consecutive predictions over the threshold before a fetch
     cooldown_ticks: int = 3  # no new task on an object for this long after its last task ended
-    in_use_ticks: int = 3  # an object the resident moved this recently is in use
-    usage_min_count: int = 2  # moves during an activity before an object counts as in that activity's set
+    in_use_ticks: int = 1  # an object the resident moved this recently is in use (1: since the last graph)
     return_after_ticks: int = 2  # out of use this long after being used: return it
     needless_grace_ticks: int = 6  # fetched, unused, and neither due nor predicted this long: return it
     refetch_hold_ticks: int = 6  # an undone needless fetch is not repeated for this long (doubling each time)
@@ -139,17 +142,14 @@ class _Intent:
 
 
 class ExecutorLogic:
-    def __init__(self, config: ExecutorConfig | None = None,
-                 usage: Mapping[str, Iterable[str]] | None = None, first_task_id: int = 1):
+    def __init__(self, config: ExecutorConfig | None = None, first_task_id: int = 1):
         self.config = config or ExecutorConfig()
         self.loc: dict[str, str] = {}
         self.activity = ""
+        self.activity_since: int | None = None  # minute the current activity label was first seen
         self.resident_moved: dict[str, int] = {}  # obj -> minute of the resident's last move
+        self.resident_moves: dict[str, list[tuple[int, str]]] = {}  # obj -> its last moves: (minute, from where)
         self.place_counts: dict[str, Counter[str]] = defaultdict(Counter)  # obj -> parent -> graphs seen there
-        self.usage_counts: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
-        for act, objs in (usage or {}).items():  # a given set counts as learnt
-            for o in objs:
-                self.usage_counts[act][o] = self.config.usage_min_count
         self.wants: dict[str, Want] = {}
         self.forecast: Forecast = {}
         self.deliveries: dict[str, Delivery] = {}
@@ -165,22 +165,19 @@ class ExecutorLogic:
         self.graph_at: int | None = None  # minute of the latest scene graph
 
     # -- saving and restoring (a restarted executor keeps its deliveries and tasks in flight) ------
-    _STATE = ("loc", "activity", "resident_moved", "wants", "forecast", "deliveries", "tasks", "retries",
-              "cooldown_until", "last_wanted", "abandoned", "undone", "now", "graph_at")
-    _COUNTS = ("usage_counts", "place_counts")
+    _STATE = ("loc", "activity", "activity_since", "resident_moved", "resident_moves", "wants", "forecast", "deliveries", "tasks",
+              "retries", "cooldown_until", "last_wanted", "abandoned", "undone", "now", "graph_at")
 
     def state(self) -> dict:
         """Everything a restart needs, as plain containers (picklable)."""
         out = {k: getattr(self, k) for k in self._STATE}
-        out["usage_counts"] = {a: dict(c) for a, c in self.usage_counts.items()}
         out["place_counts"] = {o: dict(c) for o, c in self.place_counts.items()}
         return out
 
     def restore(self, state: dict) -> None:
         for k in self._STATE:
-            setattr(self, k, state[k])
-        for a, counts in state["usage_counts"].items():
-            self.usage_counts[a].update(counts)
+            if k in state:  # a field a newer executor added starts from its default
+                setattr(self, k, state[k])
         for o, counts in state["place_counts"].items():
             self.place_counts[o].update(counts)
 
@@ -189,12 +186,17 @@ class ExecutorLogic:
         return n * self.config.dt_minutes
 
     def in_use(self, obj: str) -> bool:
+        """The resident is using it now: they just moved it, or took it out during the activity still
+        going on and have not put it back where it was before."""
         moved = self.resident_moved.get(obj)
-        if moved is not None and self.now - moved < self._ticks(self.config.in_use_ticks):
-            return True
-        if self.activity in NOT_BUSY:
+        if moved is None:
             return False
-        return self.usage_counts.get(self.activity, {}).get(obj, 0) >= self.config.usage_min_count
+        if self.now - moved < self._ticks(self.config.in_use_ticks):
+            return True
+        if self.activity in NOT_BUSY or self.activity_since is None:
+            return False
+        during = [src for t, src in self.resident_moves.get(obj, ()) if t >= self.activity_since]
+        return bool(during) and self.loc.get(obj) != during[0]
 
     def usual_place(self, obj: str) -> str | None:
         """Where the object has been seen most: where it lives when not in use."""
@@ -229,8 +231,7 @@ class ExecutorLogic:
 
     def _resident_move(self, obj: str, old: str, new: str) -> None:
         self.resident_moved[obj] = self.now
-        if self.activity not in NOT_BUSY:
-            self.usage_counts[self.activity][obj] += 1
+        self.resident_moves[obj] = [*self.resident_moves.get(obj, [])[-7:], (self.now, old)]
         d = self.deliveries.get(obj)
         if d is not None:
             if new == d.origin:  # put back by the resident: nothing left to return
@@ -245,7 +246,8 @@ class ExecutorLogic:
         """The activity going on now. A label for a tick whose scene graph is not in yet only updates
         the state: planning waits for that graph (the resident may just have picked something up)."""
         self.now = max(self.now, now)
-        self.activity = label
+        if label != self.activity or self.activity_since is None:
+            self.activity, self.activity_since = label, now
         if self.graph_at is None or now // self.config.dt_minutes > self.graph_at // self.config.dt_minutes:
             return []
         return self._step()
@@ -410,11 +412,16 @@ class ExecutorLogic:
                 last_use = max(d.used_at, self.resident_moved.get(obj, d.used_at))
                 if self.now - last_use >= self._ticks(cfg.return_after_ticks):
                     out.append(_Intent(RETURN, obj, here, d.origin, self.now, "used; back to where it was before"))
-            elif d.by_robot and cfg.undo_needless and (
+            elif d.by_robot and cfg.undo_needless and not self._maybe_used_in_place(d) and (
                     self.now - max(d.due, self.last_wanted.get(obj, d.due)) >= self._ticks(cfg.needless_grace_ticks)):
                 out.append(_Intent(RETURN, obj, here, d.origin, self.now, "not needed after all; undoing the fetch",
                                    needless=True))
         return out
+
+    def _maybe_used_in_place(self, d: Delivery) -> bool:
+        """A delivered object can be used where it lies (the pot on the stove) and the scene graph
+        shows nothing: no undo while an activity that began after the delivery goes on."""
+        return self.activity not in NOT_BUSY and self.activity_since is not None and self.activity_since >= d.at
 
     def _blocked(self, intent: _Intent, taken: set[str], retry: bool = False) -> str | None:
         obj = intent.obj

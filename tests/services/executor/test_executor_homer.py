@@ -29,10 +29,10 @@ def live_days(h, model, days, cfg: ExecutorConfig):
     pred = PredictorLogic(h, PredictorConfig(model=model.name))
     pred.install(model)
     ex = ExecutorLogic(cfg)
-    log = []  # (day index, tick, task, objects the resident moved in the last in_use_ticks ticks)
+    log = []  # (day index, tick, task, objects the resident is using: see in_use_now)
     for n, day in enumerate(days):
         world = names_of(h, day.location[0])
-        recent: list[set[str]] = []
+        run_start = 0  # first tick of the activity run going on (by the label known at tick k)
         for k in range(day.n_ticks):
             now = n * 1440 + h.start_minute + k * h.dt_minutes
             moved = set()
@@ -44,18 +44,36 @@ def live_days(h, model, days, cfg: ExecutorConfig):
                             moved.add(name)
                         world[name] = dest
                 pred.observe_label(n, k - 1, h.activities[day.activity[k - 1]])
-            recent = (recent + [moved])[-cfg.in_use_ticks:]
+                if k >= 2 and day.activity[k - 1] != day.activity[k - 2]:
+                    run_start = k
+            using = in_use_now(h, day, k, run_start, moved)
             pred.observe_graph(n, k, dict(world))
-            out = ex.on_activity(now, h.activities[day.activity[k]]) + ex.on_graph(now, dict(world))
+            # as live: at tick k the activity service has published the label of tick k-1 (just ended)
+            out = (ex.on_activity(now, h.activities[day.activity[k - 1]]) if k else []) + ex.on_graph(now, dict(world))
             p = pred.predict(n, k)
             if p is not None:
                 out += ex.on_prediction(now, forecast_of(p))
             while out:  # the robot does each task at once
                 t = out.pop(0)
-                log.append((n, k, t, set().union(*recent)))
+                log.append((n, k, t, using))
                 world[t.obj] = t.dest
                 out += ex.on_status(now, t.task_id, DONE)
     return log, ex
+
+
+def in_use_now(h, day, k: int, run_start: int, moved_last_tick: set[str]) -> set[str]:
+    """What the resident is using at tick k, from the plan: what they moved in the last tick, and
+    what they moved during the activity run going on (from its first tick's graph) and has not gone
+    back to where it was before that run."""
+    using = set(moved_last_tick)
+    if k == 0 or h.activities[day.activity[k - 1]] in ("idle", "unknown"):
+        return using
+    before = day.location[max(run_start - 1, 0)]
+    for i in h.movable:
+        moves = [j for j in range(max(run_start, 1), k + 1) if day.location[j, i] != day.location[j - 1, i]]
+        if moves and day.location[k, i] != before[i]:
+            using.add(h.nodes[i].name)
+    return using
 
 
 def helped(h, days, log) -> tuple[int, int]:
@@ -89,8 +107,8 @@ def test_fetches_before_need_on_homer_a_and_the_threshold_trades_help_for_noise(
         log, ex = live_days(h, model, days, ExecutorConfig(threshold=threshold))
         scored = [e for e in log if e[0] >= 3]
         figures[threshold] = helped(h, days, scored)
-        # never touches what the resident just moved
-        assert all(t.obj not in recent for _, _, t, recent in log)
+        # never touches what the resident is using
+        assert all(t.obj not in using for _, _, t, using in log), [(k, t.obj) for _, k, t, u in log if t.obj in u]
         # no thrash: no object is fetched to the same place more than twice a day
         per_day = Counter((n, t.obj, t.dest) for n, _, t, _ in log if t.action == FETCH)
         assert max(per_day.values()) <= 2, per_day.most_common(3)

@@ -131,14 +131,19 @@ def test_never_moves_an_object_the_resident_is_using():
     assert ex.on_prediction(T0, forecast("cup", "sink", 0.9)) == []
     assert ex.on_prediction(T0 + 10, forecast("cup", "sink", 0.9)) == []
     assert len(ex.on_prediction(T0 + 20, forecast("cup", "sink", 0.9))) == 1  # out of use now
-    # An object in the current activity's set is in use even before it moves.
-    ex = ExecutorLogic(ExecutorConfig(), usage={"tea_time": ["cup"]})
-    ex.on_graph(T0, HOME)
-    ex.on_activity(T0, "tea_time")
-    assert ex.on_prediction(T0, forecast("cup", "table", 0.9)) == []
-    assert ex.on_activity(T0 + 10, "idle") == []  # a new tick's label: wait for its scene graph
-    [t] = ex.on_graph(T0 + 10, HOME)
-    assert t.obj == "cup"
+    # Taken out during the activity going on: in use while it lasts, however long, unless put back.
+    ex = make(in_use_ticks=1)
+    ex.on_activity(T0 + 10, "tea_time")
+    ex.on_graph(T0 + 10, {**HOME, "cup": "table", "book": "sofa"})
+    for t in range(T0 + 20, T0 + 80, 10):
+        ex.on_activity(t, "tea_time")
+        graph = {**HOME, "cup": "table", "book": "sofa" if t < T0 + 40 else "shelf"}
+        assert ex.on_graph(t, graph) == []
+        assert ex.on_prediction(t, forecast("cup", "sink", 0.9)) == [], t
+        assert ex.in_use("cup") and ex.in_use("book") == (t <= T0 + 40)  # back on its shelf at T0+40: moved just now, then free
+    assert ex.on_activity(T0 + 80, "idle") == []  # a new tick's label: wait for its scene graph
+    [t] = ex.on_graph(T0 + 80, {**HOME, "cup": "table"})
+    assert (t.obj, t.dest) == ("cup", "sink")
     # The label of a new tick comes before its graph, in which the resident has taken the bowl:
     # nothing may be sent on the old picture of the home.
     ex = make(in_use_ticks=1)
@@ -149,19 +154,39 @@ def test_never_moves_an_object_the_resident_is_using():
     assert ex.on_graph(T0 + 10, {**HOME, "bowl": "counter"}) == []
 
 
-def test_activity_sets_are_learnt_from_what_moves_during_an_activity():
-    ex = make(usage_min_count=2, in_use_ticks=1)
-    for day in range(2):
+def test_what_an_activity_usually_uses_is_not_in_use_before_the_resident_takes_it():
+    """Many observed days of breakfast with the bowl: during breakfast the bowl, still in its
+    cupboard, is fetched to the table (the over-broad rule of learnt activity sets blocked that)."""
+    ex = make(in_use_ticks=1)
+    for day in range(30):
         base = T0 + 1440 * day
-        ex.on_activity(base, "reading")
-        ex.on_graph(base + 10, {**HOME, "book": "sofa"})
+        ex.on_activity(base, "breakfast")
+        ex.on_graph(base + 10, {**HOME, "bowl": "table"})
         ex.on_activity(base + 20, "idle")
         ex.on_graph(base + 30, HOME)
-    later = T0 + 3000
-    ex.tick(later)
-    ex.on_activity(later, "reading")
-    assert ex.in_use("book") and not ex.in_use("bowl")
-    assert ex.on_prediction(later, forecast("book", "desk", 0.9)) == []
+    later = T0 + 1440 * 30
+    ex.on_activity(later, "breakfast")
+    ex.on_graph(later, HOME)
+    assert not ex.in_use("bowl")
+    [t] = ex.on_prediction(later, forecast("bowl", "table", 0.9))
+    assert (t.action, t.obj, t.dest) == (FETCH, "bowl", "table")
+
+
+def test_a_delivered_object_is_not_undone_while_an_activity_begun_since_goes_on():
+    """The resident may use it where the robot left it (the pot on the stove): no scene-graph change."""
+    ex = make(needless_grace_ticks=2, in_use_ticks=1)
+    ex.on_activity(T0, "idle")
+    [fetch] = ex.on_prediction(T0, forecast("bowl", "table", 0.9))
+    ex.on_status(T0 + 5, fetch.task_id, DONE)
+    ex.on_graph(T0 + 10, {**HOME, "bowl": "table"})
+    ex.on_prediction(T0 + 10, {})
+    ex.on_activity(T0 + 20, "breakfast")
+    for t in (T0 + 20, T0 + 30, T0 + 40, T0 + 50):
+        ex.on_activity(t, "breakfast")
+        assert ex.on_graph(t, {**HOME, "bowl": "table"}) == [], t
+    ex.on_activity(T0 + 60, "idle")
+    [back] = ex.on_graph(T0 + 60, {**HOME, "bowl": "table"})
+    assert (back.action, back.obj, back.dest) == (RETURN, "bowl", "cupboard") and "not needed" in back.reason
 
 
 def test_retries_then_gives_up_with_the_reason():
