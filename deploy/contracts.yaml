@@ -15,7 +15,9 @@ services:
     subscribes: [hearth/<home>/*/scene_graph, hearth/<home>/activity/label]
     publishes: [hearth/<home>/predictor/prediction]
     serves: [hearth/<home>/predictor/predict]
-    requests: [hearth/<home>/dialogue/ask]        # the question worth asking (config `questions`)
+    requests: [hearth/<home>/dialogue/ask,        # the question worth asking (config `questions`)
+               hearth/<home>/cloud_predictor/checkpoint,  # the cloud's latest model (`checkpoint_poll_s`)
+               hearth/<home>/cloud_predictor/predict]     # the cloud's prediction of a tick (`inference: cloud`)
   executor:
     subscribes: [hearth/<home>/predictor/prediction, hearth/<home>/mapping/scene_graph,
                  hearth/<home>/activity/label, hearth/<home>/*/task_status, hearth/<home>/*/clock]
@@ -48,20 +50,24 @@ services:
 
 # What crosses the hub-cloud link, as the hub sees the cloud router (certificate CN "cloud"):
 # the cloud hears the home's routine (training data) and health; nothing the cloud says reaches a
-# home topic, so nothing from the cloud can command the robot.
+# home topic, so nothing from the cloud can command the robot. It may only *answer* the hub
+# predictor's own queries on two cloud_predictor queryables (a checkpoint, a prediction): a reply
+# goes to the one who asked and nowhere else; the hub predictor decides whether to use it.
 cloud_link:
   subscribes: [hearth/<home>/activity/label, hearth/<home>/*/scene_graph, hearth/<home>/predictor/prediction,
                hearth/<home>/*/health]
   watches: [hearth/<home>/alive/*]
+  serves: [hearth/<home>/cloud_predictor/checkpoint, hearth/<home>/cloud_predictor/predict]
   publishes: []
 
 # Services in the cloud (mutual-TLS client certificates, CN "cloud-<home>-<name>"), as the cloud
 # router sees them. Training runs here (the predictor service in observation/refit mode).
 cloud_services:
-  predictor:
+  predictor:                                      # `serve_cloud: true` (services/predictor/README.md)
     subscribes: [hearth/<home>/*/scene_graph, hearth/<home>/activity/label]
     publishes: [hearth/<home>/predictor/prediction]
-    serves: [hearth/<home>/predictor/predict]
+    serves: [hearth/<home>/predictor/predict, hearth/<home>/cloud_predictor/checkpoint,
+             hearth/<home>/cloud_predictor/predict]
   # Dashboards and evaluation in the cloud: hear what the link lets through, say nothing.
   monitor:
     subscribes: [hearth/<home>/activity/label, hearth/<home>/*/scene_graph, hearth/<home>/predictor/prediction,

@@ -57,6 +57,45 @@ def test_contract_grants_exactly_the_readme_rows(service):
     assert not extra, f"{service}: grants {extra} that its README does not list"
 
 
+CLOUD_ROW = re.compile(r"^\|\s*(subscribes|publishes|queryable)\s*\(cloud[^)]*\)\s*\|\s*[^`|]*`([^`]+)`")
+
+
+@pytest.mark.parametrize("service", sorted(CONTRACTS["cloud_services"]))
+def test_cloud_services_grant_exactly_their_readme_rows(service):
+    """A cloud-side service (the same code in its cloud role) may do what its README's plain rows
+    say plus the rows marked "(cloud ...)", and every "(cloud ...)" row is granted there."""
+    path = REPO / "services" / service / "README.md"
+    if not path.exists():
+        pytest.skip(f"{service}: no README (a dashboard / tool, not a service)")
+    plain, cloud = readme_rows(service), {"subscribes": [], "publishes": [], "serves": []}
+    for line in path.read_text().splitlines():
+        m = CLOUD_ROW.match(line)
+        if m:
+            cloud[KIND[m.group(1)]].append(m.group(2))
+    granted = CONTRACTS["cloud_services"][service] or {}
+    for kind in cloud:
+        patterns = granted.get(kind) or []
+        for key in cloud[kind]:
+            assert any(includes(p, sample(key)) for p in patterns), f"cloud {service}: README {kind} {key} not granted"
+        for p in patterns:
+            assert any(includes(p, sample(k)) for k in plain[kind] + cloud[kind]), \
+                f"cloud {service}: {kind} {p} is in no README row"
+    hub = CONTRACTS["services"].get(service) or {}
+    for key in cloud["serves"]:  # what the cloud role serves, the hub role may only ask for
+        assert not any(includes(p, sample(key)) for p in hub.get("serves") or []), key
+
+
+def test_the_cloud_may_only_answer_the_hub_predictors_questions():
+    """The link's one way in: replies on the cloud predictor's queryables, which only the hub
+    predictor asks."""
+    link = CONTRACTS["cloud_link"]
+    assert sorted(link.get("serves") or []) == ["hearth/<home>/cloud_predictor/checkpoint",
+                                                 "hearth/<home>/cloud_predictor/predict"]
+    askers = [name for name, c in CONTRACTS["services"].items()
+              if any(includes(p, "hearth/x/cloud_predictor/predict") for p in (c or {}).get("requests", []))]
+    assert askers == ["predictor"]
+
+
 def test_only_the_executor_may_send_robot_tasks():
     task = "hearth/x/executor/task_robot"
     senders = [name for name, c in CONTRACTS["services"].items()
