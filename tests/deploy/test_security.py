@@ -220,3 +220,31 @@ def test_sessions_log_in_again_after_a_hub_router_restart(deployment, hearth_pro
         activity.publish(keys.robot_task(HOME), _task(999))  # still refused after the restart
         time.sleep(0.5)
         assert 999 not in tasks
+
+
+def test_the_cloud_answers_only_the_hub_predictor_and_only_on_its_queryables(deployment, wait_until):
+    """The link's one way in (deploy/contracts.yaml cloud_link.serves): replies to the hub
+    predictor's own queries on hearth/<home>/cloud_predictor/*. Another hub service asking there,
+    or the cloud answering on a home queryable (the resident's dialogue), gets nothing through."""
+    from hearth.bus import BusTimeout
+    from hearth.msgs import Answer, Prediction, PredictionRequest, Question
+    from services.predictor.cloud import predict_key
+
+    d, root = deployment, deployment.root
+    with cloud_bus(root, d) as cloud, hub_bus(root, d, "predictor") as predictor, \
+            hub_bus(root, d, "executor") as executor:
+        cloud.serve(predict_key(HOME), PredictionRequest, lambda r: Prediction(model_id="from-cloud"))
+        cloud.serve(keys.ask(HOME), Question, lambda q: Answer(answer="from-cloud"))
+
+        def answered() -> bool:
+            try:
+                return predictor.request(predict_key(HOME), PredictionRequest(), Prediction, timeout=0.5).model_id == \
+                    "from-cloud"
+            except BusTimeout:
+                return False
+
+        assert wait_until(answered, 15)  # the hub predictor gets the cloud's answer
+        with pytest.raises(BusTimeout):
+            executor.request(predict_key(HOME), PredictionRequest(), Prediction, timeout=1.0)
+        with pytest.raises(BusTimeout):
+            predictor.request(keys.ask(HOME), Question(), Answer, timeout=1.0)
