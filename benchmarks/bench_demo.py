@@ -5,7 +5,7 @@
     .venv/bin/python benchmarks/bench_demo.py -- --assist-days 3 --household A   # any demo flags after --
 
 Targets: the whole run (start to report) in <= 5 minutes on 2 cores; a non-trivial report (the robot
-had objects ready in time more often than it made needless moves); every message of the run recorded
+had objects ready in time more often than it made needless or late fetches); every message of the run recorded
 (per process, against what it published). Prints wall and CPU time (all processes), the machine's
 load, the report's figures and PASS/FAIL per target. The pipeline latency target (observation ->
 prediction -> task <= 50 ms p99) is benchmarks/bench_pipeline.py's; the demo's own figures for it
@@ -56,7 +56,7 @@ def main() -> int:
     r = json.loads(report_path.read_text())
     days = r["days"]
     in_time = sum(d["in_time"] for d in days)
-    needless = sum(d["needless"] for d in days)
+    in_the_way = sum(d["needless"] + d["late"] for d in days)  # as the demo's verdict: needless or late
     lost = {f"{m['process']}:{m['pid']}": m["lost"] for m in r["messages"]}
     print()
     print(f"bench_demo: household {r['household']}, model {r['model']}, {r['observe_days']} days observed, "
@@ -74,7 +74,7 @@ def main() -> int:
     print(f"  messages: " + ", ".join(f"{m['process']} {m['recorded']}/{m['published']}" for m in r["messages"]))
     checks = {
         f"run <= {TARGET_S:.0f} s": wall <= TARGET_S,
-        "robot in time more often than in the way": in_time > needless,
+        f"robot in time more often than in the way ({in_time} vs {in_the_way} needless or late)": in_time > in_the_way,
         "no message lost": all(v == 0 for v in lost.values()),
     }
     for name, ok in checks.items():

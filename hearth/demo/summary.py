@@ -171,10 +171,13 @@ def _print(console: Console, scen, opts, days, counts, outages, files, plots, ti
     console.print(t)
     in_time = sum(d.fetch_count("in_time") for d in days)
     needless = sum(d.fetch_count("needless") for d in days)
-    verdict = "helped in time more often than it got in the way" if in_time > needless else \
+    late = sum(d.fetch_count("late") for d in days)
+    in_the_way = needless + late  # moved for nothing, or after the resident had already needed it
+    verdict = "helped in time more often than it got in the way" if in_time > in_the_way else \
         "did NOT help in time more often than it got in the way"
-    console.print(f"The robot {verdict}: {in_time} objects ready in time, {needless} needless moves "
-                  f"(late: {sum(d.fetch_count('late') for d in days)}, failed: {sum(d.fetch_count('failed') for d in days)}).")
+    console.print(f"The robot {verdict}: {_n(in_time, 'object')} ready in time, {_n(in_the_way, 'fetch', 'es')} "
+                  f"in the way ({needless} needless, {late} late; failed: "
+                  f"{sum(d.fetch_count('failed') for d in days)}).")
     for d in days:
         s = d.summary()
         console.print(f"  {d.label}: prediction compute p50 {s['predict_ms_p50']:.1f} ms, p99 {s['predict_ms_p99']:.1f} ms;"
@@ -200,3 +203,7 @@ def _print(console: Console, scen, opts, days, counts, outages, files, plots, ti
     for p in plots:
         console.print(f"plot: {p}")
     console.print("wall time: " + ", ".join(f"{k} {v:.1f} s" for k, v in timing.items()))
+
+
+def _n(count: int, word: str, plural: str = "s") -> str:
+    return f"{count} {word}{'' if count == 1 else plural}"
