@@ -46,7 +46,8 @@ NS_PER_MIN = 60_000_000_000
 def run_demo(a, out: Path, mapping: bool) -> Path:
     cmd = [str(ROOT / ".venv/bin/hearth"), "demo", "--household", a.household, "--observe-days", str(a.observe_days),
            "--assist-days", str(a.assist_days), "--seed", str(a.seed), "--data", str(a.data), "--out", str(out),
-           "--no-dialogue", "--no-plots", "--model", a.model] + (["--mapping"] if mapping else [])
+           "--no-dialogue", "--no-plots", "--model", a.model, "--threshold", str(a.threshold),
+           "--speed", str(a.speed)] + (["--mapping"] if mapping else [])
     print("running:", " ".join(cmd), flush=True)
     t = time.monotonic()
     code = subprocess.call(cmd, cwd=ROOT)
@@ -137,6 +138,10 @@ def main(argv=None) -> int:
     ap.add_argument("--assist-days", type=int, default=1)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--model", default="lookup")
+    ap.add_argument("--threshold", type=float, default=0.5,
+                    help="the executor's fetch threshold; 1 keeps the robot still (it then cannot make two "
+                         "runs' worlds differ)")
+    ap.add_argument("--speed", type=float, default=0.0, help="simulator speed (household s per wall s; 0: flat out)")
     ap.add_argument("--out", type=Path, default=Path("demo_out/mapping_loop"))
     ap.add_argument("--mapping-run", type=Path, help="an existing `hearth demo --mapping` run folder to score")
     ap.add_argument("--truth-run", type=Path, help="an existing `hearth demo` run (same options, no --mapping)")

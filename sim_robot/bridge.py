@@ -169,7 +169,8 @@ class SimService(Service):
             return
         sim = self.sim
         if self.room_cams is not None:  # mapping sees the home before the first tick
-            self.counters["room_frames"] += self.room_cams.publish_round(sim.clock.seconds)
+            now = sim.clock.seconds
+            self.counters["room_frames"] += self.room_cams.publish_round(now, now - self.room_cams.lead_s)
         self._publish_tick(sim.truth_now())
         while not self._stop.is_set() and not sim.done:
             while True:

@@ -11,7 +11,7 @@ if unchanged, so a subscriber that (re)starts mid-day has every view within the 
 published lossless (blocking, not dropped): a repeat refers to the frame before it.
 
     cams = RoomCameraPublisher(bus, home, sim.world, header_of, robot_pose)   # once
-    cams.publish_round(now_s)                                                  # before the first tick
+    cams.publish_round(now_s, now_s - cams.lead_s)                             # before the first tick
     cams.maybe_publish(now_s)                                                  # after every sim step
 """
 
@@ -96,8 +96,10 @@ class RoomCameraPublisher:
             return 0
         return self.publish_round(now_s)
 
-    def publish_round(self, now_s: float) -> int:
-        header = self.header_of(now_s)
+    def publish_round(self, now_s: float, stamp_s: float | None = None) -> int:
+        """One round now; stamped `stamp_s` (default now): the bridge stamps the round before the
+        first tick `lead_s` early like every other, so no graph mapping makes of it lands on a tick."""
+        header = self.header_of(now_s if stamp_s is None else stamp_s)
         for cam in self.cams:
             frame, rendered = self.views.capture(cam, now_s)
             last = self.sent.get(cam.name)
