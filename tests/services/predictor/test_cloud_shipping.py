@@ -46,7 +46,8 @@ def test_a_baseline_and_a_neural_model_arrive_unchanged(data):
     assert ck.format == shipping.ARRAYS and ck.trained_on == ["000", "001", "002", "003", "004"]
     got, _ = shipping.verify(ck, h, check_days=days[-1:])
     assert _same_predictions(model, got, h, days[4])
-    neural = build("slatepro", checkpoint="hearth/model/checkpoints/slatepro_A.pt")
+    neural = build("stot", train_config={"epochs": 1})  # fitted here: the shipped .pt files follow model changes
+    neural.fit(h, days[:2], days[2:3])
     ck = shipping.make(neural, h, 2, [])
     assert ck.format == shipping.NEURAL
     assert _same_predictions(neural, shipping.verify(ck, h)[0], h, days[4], every=20)
