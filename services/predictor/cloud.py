@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from hearth.bus import BusError, BusTimeout, RemoteError, keys
+from hearth.data import Household
 from hearth.msgs import Header, Prediction, PredictionRequest
 from hearth.msgs.v1.prediction_pb2 import ModelCheckpoint
 from services.predictor.shipping import Checkpoint
@@ -61,6 +62,29 @@ def load_envelope(path: Path) -> ModelCheckpoint | None:
     msg = ModelCheckpoint()
     msg.ParseFromString(path.read_bytes())
     return msg
+
+
+def check_prediction(reply: Prediction, household: Household) -> str:
+    """Why a cloud prediction may not be published in the home ("" if it may): it must speak of this
+    household's movable objects and nodes, windows 1..6, probabilities in [0, 1]. The executor still
+    decides what the robot does; this keeps a wrong or hostile cloud from naming anything else."""
+    movable = {household.nodes[int(i)].name for i in household.movable}
+    nodes, acts = set(household.node_index), set(household.activities)
+    ok = lambda p: 0.0 <= p <= 1.0  # noqa: E731  (NaN fails too)
+    for w in reply.windows:
+        if not 1 <= w.window <= 6:
+            return f"window {w.window}"
+        for o in w.objects:
+            if o.object not in movable or not ok(o.move_prob):
+                return f"object {o.object!r} (p {o.move_prob})"
+            if any(d.parent not in nodes or not ok(d.prob) for d in o.destinations):
+                return f"destinations of {o.object!r}"
+        for r in w.relocations:
+            if r.object not in movable or r.destination not in nodes or not ok(r.prob):
+                return f"relocation {r.object!r} -> {r.destination!r}"
+    if any(a.label not in acts or not ok(a.prob) for a in reply.next_activity):
+        return "next_activity"
+    return ""
 
 
 class CheckpointServer:
@@ -150,8 +174,9 @@ class CloudInference:
 
     RETRY_S = 0.01  # between asks while the cloud has not heard the tick yet
 
-    def __init__(self, bus, home: str, stamp_of, publish, local, counters, timeout_s: float, retry_s: float):
-        self.bus, self.key, self.stamp_of = bus, predict_key(home), stamp_of
+    def __init__(self, bus, home: str, stamp_of, publish, local, counters, timeout_s: float, retry_s: float,
+                 check=lambda reply: None):
+        self.bus, self.key, self.stamp_of, self.check = bus, predict_key(home), stamp_of, check
         self.publish, self.local, self.counters = publish, local, counters
         self.timeout_s, self.retry_s = timeout_s, retry_s
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
@@ -201,16 +226,17 @@ class CloudInference:
             try:
                 reply = self.bus.request(self.key, PredictionRequest(header=Header(stamp_ns=stamp)), Prediction,
                                          timeout=max(left, 0.01))
-            except BusTimeout:  # nothing answered: a quick return means no route to a cloud predictor
-                return None, "timeouts" if time.monotonic() - t0 >= 0.9 * self.timeout_s else "unreachable"
-            except RemoteError as e:
+            except BusError as e:  # no reply (a quick one: no route to a cloud predictor), an error reply
+                timed_out = time.monotonic() - t0 >= 0.9 * self.timeout_s
                 log.debug("cloud prediction for %s: %s", at, e)
-                return None, "errors"
-            except BusError:
-                return None, "errors"
+                return None, "timeouts" if timed_out else "unreachable" if isinstance(e, BusTimeout) else "errors"
             if reply.tick != at[1] or reply.header.stamp_ns != stamp:
                 return None, "errors"
             if reply.model_id:
+                why = self.check(reply)
+                if why:
+                    log.warning("cloud prediction for tick %s not used: %s", at, why)
+                    return None, "invalid"
                 return reply, ""
             # the cloud has not heard this tick yet (its copy of the scene graph crosses the link
             # while the hub asks): ask again until the timeout

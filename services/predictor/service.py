@@ -146,7 +146,8 @@ class PredictorService(Service):
         if cfg.inference == "cloud":
             self._cloud = cloud.CloudInference(self.bus, self.home, lambda d, t: stamp_of(self.household, d, t),
                                                self._publish_cloud, self._predict_fallback, self.counters,
-                                               cfg.cloud_timeout_s, cfg.cloud_retry_s)
+                                               cfg.cloud_timeout_s, cfg.cloud_retry_s,
+                                               check=lambda reply: cloud.check_prediction(reply, self.household))
             self._cloud.start()
 
     def stop(self) -> None:

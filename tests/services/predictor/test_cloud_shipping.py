@@ -160,3 +160,35 @@ def _publish_tick(bus, h, day, dayno, k):
             header=Header(stamp_ns=stamp_of(h, dayno, k - 1)), label=h.activities[day.activity[k - 1]], tick=k - 1))
     bus.publish(keys.scene_graph(HOME), SceneGraph(header=Header(stamp_ns=stamp_of(h, dayno, k)), relations=[
         Relation(object=o, parent=p) for o, p in names_of(h, day.location[k]).items()]))
+
+
+def test_a_cloud_prediction_naming_what_the_home_does_not_have_is_not_published(data):
+    from hearth.msgs import ObjectForecast, PredictionRequest, Relocation, WindowPrediction
+    from services.predictor.cloud import predict_key
+
+    h, days, _ = data
+    net = InMemoryNetwork()
+    hub = _runner(net, "hub", inference="cloud", cloud_timeout_s=0.5, cloud_retry_s=0.0, model="lookup",
+                  train_folder=HOMER + "A", train_days=3, tune=False)
+    cloud, home = InMemoryBus(HOME, "cloud", net), InMemoryBus(HOME, "sim", net)
+    mug = h.nodes[int(h.movable[0])].name
+    shelf = next(n.name for n in h.nodes if not n.movable and n.name != "home")
+    forged = {"unknown": WindowPrediction(window=1, relocations=[Relocation(object="front_door_key", destination=shelf)]),
+              "prob": WindowPrediction(window=1, objects=[ObjectForecast(object=mug, move_prob=7.0)]),
+              "fine": WindowPrediction(window=1, relocations=[Relocation(object=mug, destination=shelf, prob=0.9)])}
+    order = ["unknown", "prob", "fine"]
+    cloud.serve(predict_key(HOME), PredictionRequest, lambda req: Prediction(
+        header=req.header, tick=len(got) + 1, model_id="cloud-model", windows=[forged[order[len(got)]]]))
+    got: list[Prediction] = []
+    home.subscribe(keys.prediction(HOME), Prediction, lambda k, m: got.append(m))
+    try:
+        assert _until(lambda: hub.service.logic.model is not None, 60)
+        for k in range(4):
+            _publish_tick(home, h, days[4], 31_000, k)
+            assert _until(lambda: len(got) == k, 3), got
+        assert [m.model_id for m in got] == ["lookup", "lookup", "cloud:cloud-model"]
+        assert hub.service.counters["cloud_invalid"] == 2
+    finally:
+        hub.stop()
+        cloud.close()
+        home.close()
