@@ -22,11 +22,12 @@ def _router(spawn, config: str, listen: str, connect: str | None = None):
 
 
 def _labels_flow(bus: ZenohBus, got: list, tick: int, wait_until) -> bool:
-    """Publish a raw label then the clock of `tick` until the activity service's label comes back."""
+    """Publish a raw label then the clock that closes `tick` (tick + 1's) until the activity service's
+    label of `tick` comes back."""
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline:
         bus.publish(keys.raw_activity(HOME, "cam"), RawActivityLabel(label="breakfast", confidence=0.9))
-        bus.publish(keys.clock(HOME), Clock(tick=tick))
+        bus.publish(keys.clock(HOME), Clock(tick=tick + 1))
         if wait_until(lambda: tick in got, 0.5):
             return True
         tick += 1000  # a new tick each try (the service ignores a repeated one)

@@ -178,6 +178,8 @@ def test_a_service_rerun_on_a_replayed_session_gives_the_same_outputs(zenoh_rout
             raw.put(RawActivityLabel(header=Header(stamp_ns=10**18 + k), label=word, confidence=0.9))
             clock.put(Clock(header=Header(stamp_ns=10**18 + k), tick=k))
             time.sleep(0.02)
+        # the clock of tick k closes tick k-1: one more closes the last word's tick
+        clock.put(Clock(header=Header(stamp_ns=10**18 + len(words)), tick=len(words)))
         _wait_recorded(bus, 3 * len(words))
     first.stop()
     rec.stop()
