@@ -61,7 +61,11 @@ class MappingLogic:
     # ------------------------------------------------------------------ pose
     def on_scan(self, points: np.ndarray, wheel: tuple[float, float, float], stamp_s: float) -> Pose2:
         t = time.thread_time()
-        pose = self.odometry.register(points, wheel)
+        o = self.odometry
+        before = (o.relocalisations, o.lost_scans)
+        pose = o.register(points, wheel)
+        self.counts["relocalisations"] += o.relocalisations - before[0]
+        self.counts["scans_lost"] += o.lost_scans - before[1]
         self.T_map_odom = se2(pose.x, pose.y, pose.yaw) @ np.linalg.inv(se2(*wheel))
         self.timings["scan"].append(time.thread_time() - t)
         self.counts["scans"] += 1

@@ -12,7 +12,13 @@ so the error stays bounded over a day of driving instead of drifting. Without ob
 KISS-ICP odometry.
 
 Lidar dropout: `predict(wheel_pose)` moves the estimate by the wheel increment alone; the pose's
-`quality` falls with the distance driven blind and recovers on the next registered scan.
+`quality` falls with the distance driven blind. The wheels drift metres in minutes, beyond any ICP
+capture range, so the first scan after driving blind is first *relocalised*: a correlative search
+of x, y, yaw around the wheel guess (radius growing with the distance driven blind), each
+candidate scored by how close its points fall to the known obstacles (a distance transform of
+the map), coarse then fine, then ICP as usual. Quality recovers only when the registered scan fits
+the map (`min_fit` of its points within `fit_tol`); a scan that does not fit leaves the pose
+"lost" (quality stays low, its points are not kept in the map) and the next scan searches again.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from kiss_icp.config import KISSConfig
 from kiss_icp.kiss_icp import KissICP
@@ -39,6 +46,13 @@ class OdometryConfig:
     coarse_voxel: float = 0.4  # a first alignment to a coarse voxel map widens the capture range (0 = off)
     convergence: float = 1e-6  # ICP stops below this step; KISS-ICP's 1e-4 stops early when sliding along walls
     blind_quality_m: float = 2.0  # quality halves every this many metres driven without a scan
+    relocalise_after_m: float = 1.0  # a scan after driving this far blind is relocalised first
+    relocalise_base_m: float = 0.5  # search radius: this + relocalise_per_m x metres driven blind ...
+    relocalise_per_m: float = 0.03
+    relocalise_max_m: float = 6.0  # ... at most
+    relocalise_yaw_deg: float = 20.0  # yaw searched either side of the wheel guess (at most)
+    fit_tol: float = 0.1  # a scan point fits when it is this close to a known obstacle (m)
+    min_fit: float = 0.5  # fraction of fitting points below which the pose is lost
 
 
 @dataclass(frozen=True)
@@ -109,6 +123,10 @@ class LidarOdometry:
                 # cannot pull in a pose that is 0.3 m off (after a dropout, or wheel slip)
                 self.coarse = VoxelHashMap(c.coarse_voxel, 1e9, 20)
                 self.coarse.add_points(self.map_points)
+        self.dist = DistanceMap(self.map_points) if len(self.map_points) else None
+        self.relocalisations = 0
+        self.lost_scans = 0
+        self.last_fit = 1.0
         self._wheel_prev: np.ndarray | None = None  # wheel pose at the last scan or prediction
         self._blind_m = 0.0
         self._sigma = c.fixed_threshold or 0.0
@@ -146,6 +164,9 @@ class LidarOdometry:
             self.kiss.last_pose = guess
             self._blind_m += float(np.hypot(self.kiss.last_delta[0, 3], self.kiss.last_delta[1, 3]))
             return self.pose
+        if self.dist is not None and self._blind_m > self.c.relocalise_after_m:
+            guess = self._relocalise(points, guess)
+            self.kiss.last_delta = np.linalg.inv(self.kiss.last_pose) @ guess
         if self.c.fixed_threshold is not None:  # after driving blind, search wider, narrowing scan by scan
             q = 0.5 ** (self._blind_m / self.c.blind_quality_m)
             self._sigma = max(self.c.fixed_threshold / max(q, 0.2), self._sigma * 0.8)
@@ -159,11 +180,82 @@ class LidarOdometry:
         x, y, yaw = flatten(self.kiss.last_pose)
         self.kiss.last_pose = se2(x, y, yaw)  # planar base: drop z, roll and pitch
         self.last_correction_m = float(math.hypot(x - guess[0, 3], y - guess[1, 3]))
+        self.scans += 1
+        fits = True
+        if self.dist is not None:
+            self.last_fit = self.dist.fit(points, x, y, yaw, self.c.fit_tol)
+            fits = self.last_fit >= self.c.min_fit
         if len(self.map_points):  # KISS-ICP dropped far points: keep the building in the map
-            if not self.c.scan_memory:
+            if not self.c.scan_memory or not fits:  # a scan that does not fit must not stay in the map
                 self.kiss.local_map.clear()
             near = np.hypot(self.map_points[:, 0] - x, self.map_points[:, 1] - y) < self.c.max_range
             self.kiss.local_map.add_points(self.map_points[near])
-        self._blind_m = 0.0
-        self.scans += 1
+        if fits:
+            self._blind_m = 0.0
+        else:  # lost: quality stays low and the next scan is relocalised
+            self.lost_scans += 1
+            driven = float(np.hypot(self.kiss.last_delta[0, 3], self.kiss.last_delta[1, 3]))
+            self._blind_m = max(self._blind_m + driven, 4 * self.c.blind_quality_m, 2 * self.c.relocalise_after_m)
         return self.pose
+
+    def _relocalise(self, points: np.ndarray, guess: np.ndarray) -> np.ndarray:
+        """The best-fitting pose near `guess` (coarse grid, then fine), by the distance map."""
+        c = self.c
+        self.relocalisations += 1
+        radius = min(c.relocalise_max_m, c.relocalise_base_m + c.relocalise_per_m * self._blind_m)
+        yaw_span = math.radians(min(c.relocalise_yaw_deg, 2.0 + 0.05 * self._blind_m))
+        x0, y0, yaw0 = flatten(guess)
+        pts = points[:: max(1, len(points) // 90), :2]
+        best = self.dist.search(pts, x0, y0, yaw0, radius, yaw_span, step=0.2, yaw_step=math.radians(2.0),
+                                sigma=0.2)
+        fine = points[:: max(1, len(points) // 360), :2]
+        x, y, yaw = self.dist.search(fine, *best, 0.25, math.radians(2.5), step=0.05, yaw_step=math.radians(0.5),
+                                     sigma=c.fit_tol)
+        return se2(x, y, yaw)
+
+
+class DistanceMap:
+    """Distance from any floor-plan point to the nearest known obstacle point (a 5 cm grid)."""
+
+    def __init__(self, map_points: np.ndarray, res: float = 0.05, margin: float = 2.0):
+        self.res = res
+        self.x0, self.y0 = map_points[:, 0].min() - margin, map_points[:, 1].min() - margin
+        w = int((map_points[:, 0].max() + margin - self.x0) / res) + 1
+        h = int((map_points[:, 1].max() + margin - self.y0) / res) + 1
+        free = np.full((h, w), 255, np.uint8)
+        free[((map_points[:, 1] - self.y0) / res).astype(int), ((map_points[:, 0] - self.x0) / res).astype(int)] = 0
+        self.d = cv2.distanceTransform(free, cv2.DIST_L2, 5).astype(np.float32) * res
+        self.far = float(self.d.max())
+
+    def lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        i = np.rint((y - self.y0) / self.res).astype(np.int64)
+        j = np.rint((x - self.x0) / self.res).astype(np.int64)
+        ok = (i >= 0) & (i < self.d.shape[0]) & (j >= 0) & (j < self.d.shape[1])
+        out = np.full(x.shape, self.far, np.float32)
+        out[ok] = self.d[i[ok], j[ok]]
+        return out
+
+    def fit(self, points: np.ndarray, x: float, y: float, yaw: float, tol: float) -> float:
+        """Fraction of the base-frame scan points within `tol` of an obstacle at pose x, y, yaw."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        px, py = points[:, 0], points[:, 1]
+        return float((self.lookup(x + c * px - s * py, y + s * px + c * py) < tol).mean())
+
+    def search(self, pts: np.ndarray, x0: float, y0: float, yaw0: float, radius: float, yaw_span: float,
+               step: float, yaw_step: float, sigma: float) -> tuple[float, float, float]:
+        """The grid pose within radius / yaw_span of (x0, y0, yaw0) whose points score best
+        (sum of exp(-d^2 / 2 sigma^2) over the points)."""
+        offs = np.arange(-radius, radius + 1e-9, step)
+        dx, dy = np.meshgrid(offs, offs)
+        keep = np.hypot(dx, dy) <= radius + 1e-9
+        dx, dy = dx[keep], dy[keep]
+        best, arg = -1.0, (x0, y0, yaw0)
+        for yaw in yaw0 + np.arange(-yaw_span, yaw_span + 1e-9, yaw_step):
+            c, s = math.cos(yaw), math.sin(yaw)
+            rx, ry = c * pts[:, 0] - s * pts[:, 1], s * pts[:, 0] + c * pts[:, 1]  # (P,)
+            d = self.lookup(x0 + dx[:, None] + rx[None, :], y0 + dy[:, None] + ry[None, :])  # (C, P)
+            score = np.exp(-0.5 * (d / sigma) ** 2).sum(1)
+            k = int(score.argmax())
+            if score[k] > best:
+                best, arg = float(score[k]), (x0 + float(dx[k]), y0 + float(dy[k]), float(yaw))
+        return arg

@@ -54,3 +54,30 @@ def test_bad_scan_shape_is_refused():
     odo = LidarOdometry()
     with pytest.raises(ValueError, match="Nx3"):
         odo.register(np.zeros((10, 2)), (0.0, 0.0, 0.0))
+
+
+def test_relocalises_after_metres_of_wheel_drift_and_says_when_lost(sim_home):
+    """300 m driven blind, and the wheels end 2.5 m and 8 degrees from where the robot is (drift):
+    the next scan is relocalised against the map; a scan that fits nothing leaves the pose lost
+    (quality low), and the next good one finds it again."""
+    sim, _, home = sim_home
+    x, y, yaw = sim.robot.x, sim.robot.y, sim.robot.yaw
+    scan = sim.lidar.scan(x, y, yaw, sim.clock.seconds)
+    pts = planar_points(scan.ranges[0], -math.pi, 2 * math.pi / scan.ranges.shape[1])
+    odo = LidarOdometry(home.obstacles)
+    assert odo.register(pts, (x, y, yaw)).quality == 1.0 and odo.last_fit > 0.9
+    c, s = math.cos(math.radians(8)), math.sin(math.radians(8))
+    drift = (x + 1.5 * c - 2.0 * s, y + 1.5 * s + 2.0 * c, yaw + math.radians(8))  # the wheels' pose now
+    for k in range(120):  # back and forth, 2.5 m a leg, ending at the drifted pose
+        odo.predict(drift if k % 2 else (x, y, yaw))
+    assert odo.predict(drift).quality < 0.01
+    p = odo.register(pts, drift)  # the robot never moved: same scan
+    # the wheel delta is taken as motion, so the truth is the drifted wheel pose minus that motion: here, (x, y)
+    assert math.hypot(p.x - x, p.y - y) < 0.05 and abs(p.yaw - yaw) < math.radians(1.5)
+    assert odo.relocalisations == 1 and p.quality == 1.0
+
+    junk = np.random.default_rng(0).uniform(-3, 3, (360, 3)) * [1, 1, 0]
+    lost = odo.register(junk, drift)
+    assert odo.lost_scans == 1 and lost.quality < 0.5 and odo.last_fit < 0.5
+    back = odo.register(pts, drift)
+    assert math.hypot(back.x - x, back.y - y) < 0.05 and back.quality == 1.0
