@@ -14,6 +14,8 @@ scene graph is published:
   .venv/bin/python benchmarks/bench_pipeline.py --model markov --days 060,061 --plot latency.png
   .venv/bin/python benchmarks/bench_pipeline.py --model slatepro --train-days 5 --days 060,061,062 \
       --model-options '{"train_config": {"epochs": 1}}'    # inference cost of the neural model
+  .venv/bin/python benchmarks/bench_pipeline.py --model slatepro --days 060,061,062 \
+      --checkpoint hearth/model/checkpoints/slatepro_A.pt  # the shipped model, no fit
 Target (issue 8): task ≤ 50 ms p99.
 """
 
@@ -83,8 +85,9 @@ def run(args) -> int:
         procs.append(router)
         wait_for_line(router, "router ready", 20)
         common = ["--router", ep, "--home", HOME, "--scene-graph-source", "sim", "--log-level", "WARNING"]
-        pred = spawn_hearth(["run", "predictor", *common, "--household", str(folder), "--model", args.model,
-                             "--train-folder", str(folder), "--train-days", str(args.train_days),
+        fit = (["--checkpoint", args.checkpoint] if args.checkpoint else
+               ["--train-folder", str(folder), "--train-days", str(args.train_days)])
+        pred = spawn_hearth(["run", "predictor", *common, "--household", str(folder), "--model", args.model, *fit,
                              "--model-options", args.model_options, "--log-level", "INFO"])
         procs.append(pred)
         wait_for_line(pred, f"model {args.model} installed", args.fit_timeout)
@@ -147,7 +150,8 @@ def measure(h, days, ep: str, args) -> int:
             if s in home.pred_at and t >= home.pred_at[s]:  # ... after (on) the tick's prediction
                 task_ms.append((t - sent_at[s]) * 1e3)
     n_ticks = sum(1 for s in sent_at)
-    print(f"pipeline latency, model {args.model} fitted on {args.train_days} days of household {args.household}, "
+    fitted = f"from {args.checkpoint}" if args.checkpoint else f"fitted on {args.train_days} days"
+    print(f"pipeline latency, model {args.model} {fitted} of household {args.household}, "
           f"{len(days)} replayed days ({n_ticks} scene graphs), executor threshold {args.threshold}, "
           f"real router on loopback, 3 processes + this one")
     print(line("prediction", pred_ms))
@@ -194,6 +198,8 @@ def main(argv=None) -> int:
     p.add_argument("--model-options", default="{}",
                    help='model options (JSON), e.g. \'{"train_config": {"epochs": 1}}\' for a quick neural fit')
     p.add_argument("--train-days", type=int, default=45, help="days 000.. to fit on at predictor start")
+    p.add_argument("--checkpoint", default="", help="load this fitted model instead (stot/slatepro, e.g. "
+                                                     "hearth/model/checkpoints/slatepro_A.pt)")
     p.add_argument("--days", default=",".join(f"{d:03d}" for d in range(45, 65)),
                    help="comma-separated day names to replay (default 045..064: not fitted on)")
     p.add_argument("--threshold", type=float, default=0.3, help="executor threshold (lower = more tasks)")
