@@ -141,10 +141,12 @@ class CheckpointPoller:
 
     def poll_once(self) -> bool:
         """One ask; True if a new checkpoint was installed."""
+        t0 = time.monotonic()
         try:
             reply = self.bus.request(self.key, ModelCheckpoint(sha256=self.have), ModelCheckpoint, timeout=self.timeout_s)
-        except RemoteError as e:  # the cloud has no model yet
-            self.counters["checkpoint_polls_empty"] += 1
+        except RemoteError as e:  # the cloud has no model yet (or zenoh's own timeout error)
+            late = time.monotonic() - t0 >= 0.9 * self.timeout_s
+            self.counters["checkpoint_polls_failed" if late else "checkpoint_polls_empty"] += 1
             log.debug("checkpoint poll: %s", e)
             return False
         except BusError as e:  # cut link, no cloud predictor, closed bus
