@@ -192,3 +192,33 @@ def test_a_cloud_prediction_naming_what_the_home_does_not_have_is_not_published(
         hub.stop()
         cloud.close()
         home.close()
+
+
+def test_the_cloud_fits_on_what_it_hears_and_the_hub_gets_that_model(data):
+    """The deployed path: the cloud predictor observes the home's days over the bus, fits, offers
+    the model; the hub (never fitting itself) fetches it and predicts with it."""
+    h, days, _ = data
+    net = InMemoryNetwork()
+    cloud = _runner(net, "cloud", model="lookup", serve_cloud=True, observe_days=2, val_days=0, tune=False)
+    hub = _runner(net, "hub", model="lookup", observe_days=99, checkpoint_poll_s=0.1)
+    home = InMemoryBus(HOME, "sim", net)
+    got: list[Prediction] = []
+    try:
+        for n in range(2):
+            for k in range(h.n_ticks):
+                _publish_tick(home, h, days[n], 32_000 + n, k)
+        assert _until(lambda: hub.service.counters["checkpoints_installed"] == 1, 60), dict(hub.service.counters)
+        assert hub.service._shipped.trained_on == ["32000", "32001"]
+        assert cloud.service.counters["fits_done"] == 1 and hub.service.counters.get("fits_started", 0) == 0
+        home.subscribe(keys.prediction(HOME), Prediction, lambda k, m: got.append(m))
+        cloud.stop()
+        cloud.bus.close()
+        for k in range(4):
+            _publish_tick(home, h, days[2], 32_002, k)
+        assert _until(lambda: [m.tick for m in got] == [1, 2, 3], 3), [m.tick for m in got]
+    finally:
+        hub.stop()
+        home.close()
+        if not cloud.bus.closed:
+            cloud.stop()
+            cloud.bus.close()
