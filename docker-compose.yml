@@ -3,6 +3,7 @@
 #   python deploy/new_home.py --home flat1 --cloud-host cloud-router --hub-host hub-router
 #   HEARTH_HOME=flat1 docker compose --profile cloud up -d     # on the cloud host
 #   HEARTH_HOME=flat1 docker compose --profile hub up -d       # on the home hub
+#   HEARTH_INFERENCE=cloud ... --profile hub up -d              # the hub asks the cloud predictor each tick
 #   ... --profile hub --profile sim up -d                       # the hub with a simulated home
 #
 # Secrets (certificates, passwords, router configs with access control) come from
@@ -41,6 +42,10 @@ services:
     <<: *hearth
     profiles: [hub]
     depends_on: [hub-router]
+    environment:
+      HEARTH_HOME: ${HEARTH_HOME:-flat1}
+      # HEARTH_INFERENCE=cloud: ask the cloud predictor each tick, predict here when it does not answer
+      HEARTH_PREDICTOR_INFERENCE: ${HEARTH_INFERENCE:-local}
     command: [hearth, run, predictor, --config, deploy/profiles/hub/predictor.yaml,
               --zenoh-config, "deploy/secrets/${HEARTH_HOME:-flat1}/clients/predictor.json5"]
 

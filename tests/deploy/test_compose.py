@@ -82,7 +82,12 @@ def test_every_command_parses_and_its_files_exist(name, made):
         assert service in registry.available(), f"{name}: no service {service!r}"
         parsed = run_cmd.build_parser(service).parse_args(args)
         cls = registry.load(service)
-        load(cls.Config, cls.name, file=REPO / parsed.config, env={}, flags=flags_from(parsed))  # every field known
+        env = {k: str(v) for k, v in (SERVICES[name].get("environment") or {}).items()}
+        config = load(cls.Config, cls.name, file=REPO / parsed.config, env=env, flags=flags_from(parsed))  # every field known
+        fields = set(vars(config))
+        for var in env:  # each HEARTH_* variable set in compose is a field of the service (a typo would do nothing)
+            field = var.removeprefix(f"HEARTH_{cls.name.upper()}_").removeprefix("HEARTH_").lower()
+            assert field in fields, f"{name}: environment {var} is no {cls.name} option"
     else:
         pytest.fail(f"{name}: {command[1]} is not a long-running command")
 
