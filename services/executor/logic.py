@@ -7,8 +7,8 @@ minutes throughout (`now`); durations in the config are in ticks of `dt_minutes`
 Rules, in the order they are checked:
 - in use: what the resident is actually using now is never moved by the robot: an object they
   moved within `in_use_ticks` (the last scene graph's changes, by default), or one they took out
-  during the activity still going on (moved since the activity label changed to it) and have not
-  put back where it lives. An object merely *likely* to be used by the current activity is not in
+  for the activity still going on (moved since the tick before the activity label changed to it)
+  and have put neither back where it was nor where it lives. An object merely *likely* to be used by the current activity is not in
   use: fetching it before the resident reaches for it is the point (that rule, from learnt
   activity sets, blocked most fetches once many days had been observed);
 - fetch: an object is *wanted* at a destination once p(first move there within `lead_window`)
@@ -186,8 +186,11 @@ class ExecutorLogic:
         return n * self.config.dt_minutes
 
     def in_use(self, obj: str) -> bool:
-        """The resident is using it now: they just moved it, or took it out during the activity still
-        going on and have not put it back where it was before."""
+        """The resident is using it now: they just moved it, or took it out for the activity still
+        going on and have put it neither back where it was nor where it lives. A tick's moves are seen
+        in the scene graph at its end but its label only a tick later (the label of a tick comes when
+        it is over), and the resident gets things out as an activity starts: so the moves seen one
+        tick before the activity's first label count as the activity's."""
         moved = self.resident_moved.get(obj)
         if moved is None:
             return False
@@ -195,8 +198,9 @@ class ExecutorLogic:
             return True
         if self.activity in NOT_BUSY or self.activity_since is None:
             return False
-        during = [src for t, src in self.resident_moves.get(obj, ()) if t >= self.activity_since]
-        return bool(during) and self.loc.get(obj) != during[0]
+        start = self.activity_since - self._ticks(1)
+        during = [src for t, src in self.resident_moves.get(obj, ()) if t >= start]
+        return bool(during) and self.loc.get(obj) not in (during[0], self.usual_place(obj))
 
     def usual_place(self, obj: str) -> str | None:
         """Where the object has been seen most: where it lives when not in use."""

@@ -58,11 +58,20 @@ def live_days(h, model, days, cfg: ExecutorConfig):
 
 def in_use_now(h, day, k: int, run_start: int, moved_last_tick: set[str]) -> set[str]:
     """What the resident is using at tick k, from the plan: what they moved in the last tick, and
-    what they moved during the activity run going on (from its first tick's graph) and has not gone
-    back to where it was before that run."""
+    what they moved for the activity run going on and has gone neither back to where it was before
+    the run nor to where it was at the start of the day. The run's label is known from tick
+    `run_start`, so its first interval is run_start - 1, and the moves of a row belong to the row's
+    activity (the bowl goes to the table in breakfast's first row)."""
     using = set(moved_last_tick)
     if k == 0 or h.activities[day.activity[k - 1]] in ("idle", "unknown"):
         return using
+    first = max(run_start - 1, 1)
+    before, home = day.location[first - 1], day.location[0]
+    for i in h.movable:
+        moved = any(day.location[j, i] != day.location[j - 1, i] for j in range(first, k + 1))
+        if moved and day.location[k, i] not in (before[i], home[i]):
+            using.add(h.nodes[i].name)
+    return using
     before = day.location[max(run_start - 1, 0)]
     for i in h.movable:
         moves = [j for j in range(max(run_start, 1), k + 1) if day.location[j, i] != day.location[j - 1, i]]

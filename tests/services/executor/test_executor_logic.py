@@ -131,18 +131,24 @@ def test_never_moves_an_object_the_resident_is_using():
     assert ex.on_prediction(T0, forecast("cup", "sink", 0.9)) == []
     assert ex.on_prediction(T0 + 10, forecast("cup", "sink", 0.9)) == []
     assert len(ex.on_prediction(T0 + 20, forecast("cup", "sink", 0.9))) == 1  # out of use now
-    # Taken out during the activity going on: in use while it lasts, however long, unless put back.
+    # Taken out for the activity going on: in use while it lasts, however long, unless put back.
     ex = make(in_use_ticks=1)
-    ex.on_activity(T0 + 10, "tea_time")
-    ex.on_graph(T0 + 10, {**HOME, "cup": "table", "book": "sofa"})
-    for t in range(T0 + 20, T0 + 80, 10):
+    b = T0 + 300
+    for t in range(T0 + 10, b, 10):  # where things live (the demo observes days of this first)
+        ex.on_activity(t, "idle")
+        ex.on_graph(t, HOME)
+    # tea time starts: the resident gets cup and book out in its first tick (seen in that tick's
+    # graph, at b); the activity service labels the tick "tea_time" when it is over (b+10)
+    ex.on_activity(b, "idle")
+    ex.on_graph(b, {**HOME, "cup": "table", "book": "sofa"})
+    for t in range(b + 10, b + 80, 10):
         ex.on_activity(t, "tea_time")
-        graph = {**HOME, "cup": "table", "book": "sofa" if t < T0 + 40 else "shelf"}
+        graph = {**HOME, "cup": "table", "book": "sofa" if t < b + 30 else "shelf"}
         assert ex.on_graph(t, graph) == []
         assert ex.on_prediction(t, forecast("cup", "sink", 0.9)) == [], t
-        assert ex.in_use("cup") and ex.in_use("book") == (t <= T0 + 40)  # back on its shelf at T0+40: moved just now, then free
-    assert ex.on_activity(T0 + 80, "idle") == []  # a new tick's label: wait for its scene graph
-    [t] = ex.on_graph(T0 + 80, {**HOME, "cup": "table"})
+        assert ex.in_use("cup") and ex.in_use("book") == (t <= b + 30)  # back on its shelf at b+30: moved just now, then free
+    assert ex.on_activity(b + 80, "idle") == []  # a new tick's label: wait for its scene graph
+    [t] = ex.on_graph(b + 80, {**HOME, "cup": "table"})
     assert (t.obj, t.dest) == ("cup", "sink")
     # The label of a new tick comes before its graph, in which the resident has taken the bowl:
     # nothing may be sent on the old picture of the home.
