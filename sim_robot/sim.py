@@ -108,9 +108,9 @@ class HomeSim:
         t0 = clock()
         self.clock.advance(c.step_s)
         now = self.clock.seconds
+        self.robot.updates = []  # before the resident: taking an object from the gripper fails the task
         moves = self.resident.update(now)  # every move due by now, so a tick's scene is complete
         t1 = clock()
-        self.robot.updates = []
         dist, rot = self.robot.update(now, c.step_s)
         t2 = clock()
         self.world.step_physics(now, c.step_s)
