@@ -17,6 +17,7 @@ import numpy as np
 import torch
 
 from hearth.data import Day, Household
+from hearth.model.context import label_features, place_features
 from hearth.model.base import WINDOWS
 
 TIME_PERIODS = (10, 30, 60, 180, 360, 720, 1440)  # minutes; METHOD.md's 14-value time code
@@ -149,19 +150,22 @@ class CountPrior:
             self.act += act
         return self
 
-    def features(self, day: Day, slot: np.ndarray, leave_out: bool) -> tuple[np.ndarray, np.ndarray]:
+    def features(self, day: Day, slot: np.ndarray, leave_out: bool, ticks: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
         """Per reference tick t, step k, object m, for each kind: [log p(slot), log(1 + n)]. Returns
         the time-table features and the last-activity-table features (read with the day's labels;
-        `DayTensors.prior` blanks them where the label is masked), each (T, W, M, 2(S+1))."""
+        `DayTensors.prior` blanks them where the label is masked), each (T, W, M, 2(S+1)); with
+        `ticks`, only those rows are filled (the rest zero: online prediction reads one tick)."""
         time, act = self.time, self.act
         if leave_out:
             own_time, own_act = self._counts(day)
             time, act = time - own_time, act - own_act
         T, M = slot.shape
         S = self.vocab.n_slots
-        t, m = np.arange(T), np.arange(M)
-        last = np.concatenate([[0], day.activity[:-1]])
-        stay = np.eye(S, dtype=np.float32)[slot][:, :, None, :]  # (T, M, 1, S)
+        t, m = (np.arange(T) if ticks is None else np.asarray(ticks)), np.arange(M)
+        last = np.concatenate([[0], day.activity[:-1]])[t]
+        slot = slot[t]
+        stay = np.eye(S, dtype=np.float32)[slot][:, :, None, :]  # (T', M, 1, S)
         out = []
         for table, index in ((time, t[:, None]), (act, last[:, None])):
             parts = []
@@ -171,6 +175,10 @@ class CountPrior:
                 p = (c + self.alpha * stay) / (n + self.alpha)
                 parts += [np.log(p + 1e-4), np.log1p(n)]
             out.append(np.concatenate(parts, -1).transpose(0, 2, 1, 3).astype(np.float32))
+        if ticks is not None:
+            rows, out = out, [np.zeros((T,) + f.shape[1:], np.float32) for f in out]
+            for full, f in zip(out, rows):
+                full[t] = f
         return out[0], out[1]
 
     def blank(self, slot: np.ndarray) -> np.ndarray:
@@ -205,6 +213,9 @@ class DayTensors:
     prior_time: torch.Tensor  # (T, W, M, 2(S+1)) count priors given slot and time of day
     prior_act_full: torch.Tensor  # (T, W, M, 2(S+1)) count priors given slot and the true last label
     prior_blank: torch.Tensor  # (T, W, M, 2(S+1)) the same when the last label is unknown
+    ctx_place: torch.Tensor  # (T, 3M) day-so-far features from the locations (hearth.model.context)
+    ctx_object: torch.Tensor  # (T, M, 2+S) per-object day-so-far features
+    ctx_label: torch.Tensor  # (T, 5A+2) day-so-far features from the observed labels
     # training targets only, never inputs:
     target_act: torch.Tensor  # (T,) long, unmasked labels
     target_marg: torch.Tensor  # (T, W, M) slot at t+k (IGNORE past the end)
@@ -222,9 +233,15 @@ class DayTensors:
         act = torch.where(known[:, None, None, None], self.prior_act_full[ticks], self.prior_blank[ticks])
         return torch.cat([self.prior_time[ticks], act], -1).float()
 
+    def context_at(self, ticks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Day-so-far features at some ticks: global (B, 3M + 5A + 2), per object (B, M, 2+S)."""
+        return torch.cat([self.ctx_place[ticks], self.ctx_label[ticks]], -1), self.ctx_object[ticks]
+
     def observe(self, observed: np.ndarray) -> "DayTensors":
-        """The same day with other observed labels (masking); priors follow."""
-        return replace(self, act=torch.as_tensor(np.asarray(observed), dtype=torch.long))
+        """The same day with other observed labels (masking); priors and label features follow."""
+        observed = np.asarray(observed)
+        return replace(self, act=torch.as_tensor(observed, dtype=torch.long),
+                       ctx_label=torch.from_numpy(label_features(observed, (self.ctx_label.shape[1] - 2) // 5)))
 
 
 def since_last_move(location: np.ndarray) -> np.ndarray:
@@ -240,13 +257,18 @@ def since_last_move(location: np.ndarray) -> np.ndarray:
 
 
 def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndarray | None = None,
-               leave_out: bool = False) -> DayTensors:
+               leave_out: bool = False, refs: np.ndarray | None = None) -> DayTensors:
     """`observed`: the labels the model may read (masked to unknown where unavailable);
-    `leave_out`: the day is one of the prior's training days (use its leave-one-out prior)."""
+    `leave_out`: the day is one of the prior's training days (use its leave-one-out prior);
+    `refs`: only predict at these ticks (priors there only, no training targets: fast online)."""
     observed = day.activity if observed is None else np.asarray(observed)
     slot = vocab.slots(day.location)
-    p_time, p_act = prior.features(day, slot, leave_out)
-    marg, first = future_slots(slot)
+    p_time, p_act = prior.features(day, slot, leave_out, refs)
+    if refs is None:
+        marg, first = future_slots(slot)
+    else:
+        marg = first = np.full((slot.shape[0], WINDOWS, slot.shape[1]), IGNORE, dtype=np.int64)
+    place, per_object = place_features(slot, vocab.n_slots)
     return DayTensors(
         name=day.name,
         loc=torch.from_numpy(np.array(day.location, dtype=np.int64)),
@@ -257,6 +279,8 @@ def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndar
         # stored in half precision (log-probabilities and log-counts need no more): a third of the memory
         prior_time=torch.from_numpy(p_time).half(), prior_act_full=torch.from_numpy(p_act).half(),
         prior_blank=torch.from_numpy(prior.blank(slot)).half(),
+        ctx_place=torch.from_numpy(place), ctx_object=torch.from_numpy(per_object),
+        ctx_label=torch.from_numpy(label_features(observed, len(vocab.activities))),
         target_act=torch.from_numpy(np.array(day.activity, dtype=np.int64)),
         target_marg=torch.from_numpy(marg), target_first=torch.from_numpy(first),
     )

@@ -134,6 +134,27 @@ class GraphDecoder(nn.Module):
         return logits.permute(0, 3, 1, 2).masked_fill(pad, -1e9)
 
 
+class ContextHead(nn.Module):
+    """Logits over each movable object's slots from the day so far (hearth.model.context), the
+    latent of the decoded tick and the count priors: an MLP per object, added to the graph
+    decoder's logits. Reading the latent keeps it answerable to what is injected there (queries)."""
+
+    def __init__(self, n_movable: int, n_slots: int, d_global: int, d_object: int, hidden: int, n_heads: int = 2):
+        super().__init__()
+        self.n_heads, self.S = n_heads, n_slots
+        self.glob = nn.Sequential(nn.Linear(d_global, hidden), nn.GELU())
+        self.object = nn.Embedding(n_movable, 16)
+        self.out = nn.Sequential(nn.Linear(hidden + d_object + 16, hidden), nn.GELU(),
+                                 nn.Linear(hidden, hidden), nn.GELU(), nn.Linear(hidden, n_heads * n_slots))
+
+    def forward(self, glob: torch.Tensor, per_object: torch.Tensor) -> torch.Tensor:
+        """glob (B, G), per_object (B, M, P) -> (B, H, M, S)."""
+        B, M, _ = per_object.shape
+        g = self.glob(glob)[:, None].expand(B, M, -1)
+        x = torch.cat([g, per_object, self.object.weight[None].expand(B, M, -1)], -1)
+        return self.out(x).unflatten(-1, (self.n_heads, self.S)).transpose(1, 2)
+
+
 def info_nce(a: torch.Tensor, b: torch.Tensor, temperature: float = 0.1) -> torch.Tensor:
     """Contrastive loss pulling a[i] to b[i] and away from b[j], j != i (cosine similarity)."""
     a, b = F.normalize(a, dim=-1), F.normalize(b, dim=-1)

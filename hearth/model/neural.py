@@ -18,7 +18,7 @@ from hearth.data import Day, Household
 from hearth.model import checkpoint
 from hearth.model.base import Predictor, Relocations, register
 from hearth.model.features import CountPrior, Vocabulary, encode_day
-from hearth.model.slatepro import SlatePro, SlateProConfig
+from hearth.model.slatepro import LatentCache, SlatePro, SlateProConfig
 from hearth.model.stot import Stot, StotConfig
 from hearth.model.training import (TrainConfig, ValidationSet, blend_grid, choose_blend, predict_tensors,
                                    split_validation, train)
@@ -46,6 +46,7 @@ class NeuralPredictor(Predictor):
         self.progress = progress
         self.net = self.vocab = self.prior = None
         self.blend = 0.0  # weight of the count priors' own distribution (chosen on hold-out days)
+        self.latents = LatentCache()  # encoded ticks, for the online predictor's one-tick calls
         self.summary: dict = {}
         if checkpoint:
             self._load_into(checkpoint)
@@ -59,6 +60,7 @@ class NeuralPredictor(Predictor):
         self.vocab = Vocabulary.build(household, train_days + val_days)
         self.prior = CountPrior(self.vocab).fit(train_days)
         self.net = self.net_class(self.config, self.vocab)
+        self.latents.clear()
         result = train(self.net, self.vocab, self.prior, household, train_days, val_days, self.train_config,
                        self.progress)
         self.thresholds = np.asarray(result["thresholds"], dtype=np.float64)
@@ -87,9 +89,10 @@ class NeuralPredictor(Predictor):
         if self.net is None:
             raise RuntimeError(f"{self.name}: not trained; fit() or load a checkpoint first")
         self.vocab.check(household)
-        dt = encode_day(self.vocab, self.prior, day)
+        refs = np.asarray(refs)
+        dt = encode_day(self.vocab, self.prior, day, refs=refs)
         idle = household.activity_index.get("idle", 0)
-        return predict_tensors(self.net, self.vocab, dt, np.asarray(refs), idle, self.blend)
+        return predict_tensors(self.net, self.vocab, dt, refs, idle, self.blend, self.latents)
 
     # ---- checkpoints ----
     def save(self, path: str | Path) -> Path:
@@ -108,13 +111,17 @@ class NeuralPredictor(Predictor):
         d = checkpoint.load(path)
         if d["model"] != self.name:
             raise checkpoint.CheckpointError(f"{path}: a {d['model']!r} checkpoint, not {self.name!r}")
-        self.config = _from_dict(self.config_class, d["config"])
+        config = dict(d["config"])
+        if self.name == "slatepro":
+            config.setdefault("use_context", False)  # checkpoints from before the context head
+        self.config = _from_dict(self.config_class, config)
         self.train_config = _from_dict(TrainConfig, d["train_config"])
         self.vocab = Vocabulary.from_dict(d["vocab"])
         self.prior = CountPrior.from_state(self.vocab, d["prior"])
         self.net = self.net_class(self.config, self.vocab)
         self.net.load_state_dict(d["state_dict"])
         self.net.eval()
+        self.latents.clear()
         self.thresholds = np.asarray(d["thresholds"], dtype=np.float64)
         self.blend = float(d.get("blend", 0.0))
         self.summary = dict(d.get("summary", {}))

@@ -22,7 +22,8 @@ from torch import nn
 
 from hearth.model.base import WINDOWS
 from hearth.model.features import DayTensors, Vocabulary, time_code
-from hearth.model.layers import Block, GraphDecoder, TimeTokens, causal_mask, info_nce, mlp, soft_adjacency
+from hearth.model.context import sizes as context_sizes
+from hearth.model.layers import Block, ContextHead, GraphDecoder, TimeTokens, causal_mask, info_nce, mlp, soft_adjacency
 
 
 @dataclass
@@ -35,6 +36,8 @@ class SlateProConfig:
     gnn_hidden: int = 32  # graph decoder width (paper: 8, reference code: 20)
     use_prior: bool = True  # count priors as decoder inputs (beyond the paper)
     use_since_move: bool = True  # ticks since the object last moved (beyond the paper)
+    use_context: bool = True  # the day so far (hearth.model.context) through a per-object head (beyond the paper)
+    context_hidden: int = 64
     overshoot_steps: int = WINDOWS
     overshoot_decay: float = 0.9  # weight 0.9^k of the k-step terms (PlaNet latent overshooting)
     overshoot_starts: int = 24  # rollout starts sampled per day for the multi-step terms
@@ -86,6 +89,10 @@ class SlatePro(nn.Module):
         extra = 1 + (8 if cfg.use_prior else 0) + (1 if cfg.use_since_move else 0)  # ref slot, priors, since
         self.decoder = GraphDecoder(N, d + 14 + WINDOWS, cfg.gnn_hidden, extra, prior_residual=cfg.use_prior,
                                     n_heads=2)  # heads: location at the tick, first move so far
+        if cfg.use_context:
+            M = len(vocab.movable)
+            d_glob, d_obj = context_sizes(M, S, A)
+            self.context_head = ContextHead(M, S, d_glob + d + 14 + WINDOWS, d_obj + 4 * (S + 1) + 1, cfg.context_hidden)
 
     # ---- encoders -------------------------------------------------------------------------------
     def encode_objects(self, adj_prev: torch.Tensor, adj_cur: torch.Tensor, minutes: torch.Tensor) -> torch.Tensor:
@@ -132,11 +139,13 @@ class SlatePro(nn.Module):
 
     # ---- object decoder -------------------------------------------------------------------------
     def decode(self, state: torch.Tensor, ref_state: torch.Tensor, fixed: torch.Tensor, latent: torch.Tensor,
-               minutes: torch.Tensor, step: int, prior: torch.Tensor, since: torch.Tensor):
+               minutes: torch.Tensor, step: int, prior: torch.Tensor, since: torch.Tensor,
+               context: tuple[torch.Tensor, torch.Tensor] | None = None):
         """Two (B, M, S) logits at the decoded tick (at `minutes`), `step` ticks after the reference:
         every movable object's parent there, and its first new parent since the reference (or the
         reference slot: stays). state (B, M, S) slot distribution one tick earlier (soft in a
-        rollout); ref_state (B, M, S) at the reference; prior (B, M, 4(S+1)); since (B, M)."""
+        rollout); ref_state (B, M, S) at the reference; prior (B, M, 4(S+1)); since (B, M);
+        context: `DayTensors.context_at(reference)` (needed with `use_context`)."""
         B, M, S = state.shape
         adj = soft_adjacency(fixed, self.movable, self.cand, state)
         onehot_step = F.one_hot(torch.full((B,), step - 1), WINDOWS).float()
@@ -148,6 +157,10 @@ class SlatePro(nn.Module):
         if self.cfg.use_since_move:
             extra.append(since[..., None, None].expand(B, M, S, 1))
         logits = self.decoder(adj, state, self.movable, self.cand, cond, torch.cat(extra, -1), logp)
+        if self.cfg.use_context:
+            glob, per_object = context
+            logits = logits + self.context_head(torch.cat([glob, cond], -1),
+                                                torch.cat([per_object, prior, since[..., None]], -1))
         assert logits.shape == (B, 2, M, S)
         return logits[:, 0], logits[:, 1]
 
@@ -167,28 +180,31 @@ class SlatePro(nn.Module):
         # row b: latents z_{r-H+1} … z_r (padding before the day's start), then the predicted ones
         ticks = starts[:, None] + torch.arange(-H + 1, steps + 1)[None]  # (B, H + steps)
         pad = ticks < 0
-        hist = torch.arange(H + steps)[None] < H
-        seq = z[ticks.clamp(0, z.shape[0] - 1)] * (hist & ~pad)[..., None]  # never the future
+        seq = z[ticks[:, :H].clamp(0, z.shape[0] - 1)] * (~pad[:, :H])[..., None]  # never the future
         minutes = dt.minutes[0] + 10 * ticks  # the clock runs on past the end of the day
         ref_state = F.one_hot(dt.slot[starts], self.S).float()
-        state = ref_state
+        state, context = ref_state, dt.context_at(starts)
         latents, marg, first, act_logits = [], [], [], []
+        stepper = DynamicsStepper(self, seq[:, :H], minutes, pad)
         for k in range(1, steps + 1):
-            out = self.dynamics(seq, minutes, pad)
-            zk = out[:, H + k - 2]  # (B, d): the prediction of z_{r+k}
-            seq = torch.where((torch.arange(H + steps) == H + k - 1)[None, :, None], zk[:, None], seq)
+            zk = stepper.predicted  # (B, d): the prediction of z_{r+k}
+            if k < steps:
+                stepper.append(zk)
             lg, lf = self.decode(state, ref_state, fixed, zk, dt.minutes[starts] + 10 * k, k, prior[:, k - 1],
-                                 dt.since_move[starts])
+                                 dt.since_move[starts], context)
             state = lg.softmax(-1)  # the soft graph is fed back
             latents.append(zk), marg.append(lg), first.append(lf), act_logits.append(self.act_dec(zk))
         return {"latent": torch.stack(latents, 1), "marg": torch.stack(marg, 1), "first": torch.stack(first, 1),
                 "act_logits": torch.stack(act_logits, 1)}  # (B, W, d), (B, W, M, S) ×2, (B, W, A)
 
     @torch.no_grad()
-    def predict(self, dt: DayTensors, refs: torch.Tensor) -> dict[str, torch.Tensor]:
-        """Probabilities at r+1 … r+W: "marg" and "first" (R, W, M, S), "act" (R, W, A)."""
+    def predict(self, dt: DayTensors, refs: torch.Tensor, cache: "LatentCache | None" = None) -> dict[str, torch.Tensor]:
+        """Probabilities at r+1 … r+W: "marg" and "first" (R, W, M, S), "act" (R, W, A). With a
+        `cache`, latents of ticks seen before are not encoded again (online prediction)."""
         lo = max(int(refs.min()) - self.cfg.history + 1, 0)  # only the latents the rollout reads
-        out = self.rollout(dt, refs, enc=self.encode(dt, lo, int(refs.max())))
+        hi = int(refs.max())
+        enc = cache.encode(self, dt, lo, hi) if cache is not None else self.encode(dt, lo, hi)
+        out = self.rollout(dt, refs, enc=enc)
         return {"marg": out["marg"].softmax(-1), "first": out["first"].softmax(-1),
                 "act": out["act_logits"].softmax(-1)}
 
@@ -202,7 +218,8 @@ class SlatePro(nn.Module):
         out = {}
         # reconstruction: decode G_t from G_{t-1} and z_t; labels from the fused, object and label latents
         state_prev = F.one_hot(dt.slot[:-1], S).float()
-        lg, _ = self.decode(state_prev, state_prev, fixed, z[1:], dt.minutes[1:], 1, prior[:-1, 0], dt.since_move[:-1])
+        lg, _ = self.decode(state_prev, state_prev, fixed, z[1:], dt.minutes[1:], 1, prior[:-1, 0], dt.since_move[:-1],
+                            dt.context_at(torch.arange(T - 1)))
         out["recon_obj"] = F.cross_entropy(lg.reshape(-1, S), dt.slot[1:].reshape(-1))
         out["recon_act"] = (F.cross_entropy(self.act_dec(z[1:]), tgt_act)
                             + F.cross_entropy(self.act_dec(z_obj[1:]), tgt_act)
@@ -237,3 +254,89 @@ class SlatePro(nn.Module):
 
     def total_loss(self, losses: dict[str, torch.Tensor]) -> torch.Tensor:
         return sum(self.cfg.loss_scales[k] * v for k, v in losses.items())
+
+
+class DynamicsStepper:
+    """The causal latent dynamics run incrementally: the history once, then one new position per
+    rollout step through every block, attending to cached keys and values — the same outputs as
+    `SlatePro.dynamics` (tested) for a fraction of the operations."""
+
+    def __init__(self, net: SlatePro, history: torch.Tensor, minutes: torch.Tensor, pad: torch.Tensor):
+        """history (B, H, d) latents; minutes, pad (B, H + steps) for every position to come."""
+        self.net, self.minutes, self.pad = net, minutes, pad
+        B, H, d = history.shape
+        self.heads = net.cfg.heads
+        x = history + net.dyn_time(time_code(minutes[:, :H]))
+        mask = causal_mask(H)[None].expand(B, H, H) | pad[:, None, :H]
+        mask = (mask & ~torch.eye(H, dtype=torch.bool)).repeat_interleave(self.heads, 0)
+        self.keys, self.values = [], []  # per block (B, heads, L, d/heads)
+        for blk in net.dyn_blocks:
+            _, k, v = self._qkv(blk, blk.ln1(x))
+            self.keys.append(k), self.values.append(v)
+            x = blk(x, causal_mask=mask)
+        self.length = H
+        self.predicted = self._head(x[:, -1])
+
+    def _qkv(self, blk, h: torch.Tensor):
+        """Multi-head query, key, value (B, heads, L, d/heads) of nn.MultiheadAttention's projections."""
+        q, k, v = F.linear(h, blk.attn.in_proj_weight, blk.attn.in_proj_bias).chunk(3, -1)
+        return tuple(t.unflatten(-1, (self.heads, -1)).transpose(1, 2) for t in (q, k, v))
+
+    def _head(self, h: torch.Tensor) -> torch.Tensor:
+        return self.net.dyn_head(torch.cat([h, time_code(self.minutes[:, self.length - 1] + 10)], -1))
+
+    def append(self, z: torch.Tensor) -> None:
+        """Add the latent z (B, d) at the next position; `predicted` becomes the one after it."""
+        i = self.length
+        x = (z + self.net.dyn_time(time_code(self.minutes[:, i])))[:, None]  # (B, 1, d)
+        blocked = self.pad[:, None, None, :i + 1]  # (B, 1, 1, L): positions before the day's start
+        for b, blk in enumerate(self.net.dyn_blocks):
+            q, k, v = self._qkv(blk, blk.ln1(x))
+            self.keys[b] = torch.cat([self.keys[b], k], 2)
+            self.values[b] = torch.cat([self.values[b], v], 2)
+            att = F.scaled_dot_product_attention(q, self.keys[b], self.values[b], attn_mask=~blocked)
+            x = x + blk.attn.out_proj(att.transpose(1, 2).flatten(2))
+            x = x + blk.mlp(blk.ln2(x))
+        self.length = i + 1
+        self.predicted = self._head(x[:, 0])
+
+
+class LatentCache:
+    """Latents of ticks already encoded. A tick's latent depends only on its two graphs, the label
+    before it and its clock, so an online predictor, called once per tick on the day so far,
+    encodes one new tick instead of the whole history. Belongs to one set of weights: clear it
+    when they change."""
+
+    def __init__(self, size: int = 4096):
+        self.size, self.entries = size, {}
+
+    def clear(self) -> None:
+        self.entries.clear()
+
+    def encode(self, net: SlatePro, dt: DayTensors, lo: int, hi: int) -> dict[str, torch.Tensor]:
+        """{"z": (T, d)} with rows lo … hi filled, as `net.encode(dt, lo, hi)["z"]`."""
+        T = dt.loc.shape[0]
+        loc, act, minutes = dt.loc.numpy(), dt.act.numpy(), dt.minutes.numpy()
+        keys = [(loc[max(t - 1, 0)].tobytes(), loc[t].tobytes(), int(act[t - 1]) if t > 0 else 0, int(minutes[t]))
+                for t in range(lo, hi + 1)]
+        missing = [t for t, k in zip(range(lo, hi + 1), keys) if k not in self.entries]
+        if missing:
+            for a, b in _runs(missing):  # contiguous runs, encoded in one batch each
+                z = net.encode(dt, a, b)["z"]
+                for t in range(a, b + 1):
+                    self.entries[keys[t - lo]] = z[t]
+            if len(self.entries) > self.size:
+                for k in list(self.entries)[: len(self.entries) - self.size]:
+                    del self.entries[k]
+        z = torch.zeros(T, net.cfg.d_latent)
+        z[lo:hi + 1] = torch.stack([self.entries[k] for k in keys])
+        return {"z": z}
+
+
+def _runs(ticks: list[int]) -> list[tuple[int, int]]:
+    runs, start = [], ticks[0]
+    for a, b in zip(ticks, ticks[1:] + [None]):
+        if b != a + 1:
+            runs.append((start, a))
+            start = b
+    return runs

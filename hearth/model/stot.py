@@ -68,8 +68,8 @@ class Stot(nn.Module):
         return torch.stack(out, 1)
 
     @torch.no_grad()
-    def predict(self, dt: DayTensors, refs: torch.Tensor) -> dict[str, torch.Tensor]:
-        """{"marg": (R, W, M, S) location probabilities at r+1 … r+W}."""
+    def predict(self, dt: DayTensors, refs: torch.Tensor, cache=None) -> dict[str, torch.Tensor]:
+        """{"marg": (R, W, M, S) location probabilities at r+1 … r+W} (`cache`: unused, STOT keeps no latents)."""
         return {"marg": self.rollout(dt, refs).softmax(-1)}
 
     def losses(self, dt: DayTensors, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:

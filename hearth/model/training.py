@@ -67,13 +67,13 @@ def prior_probabilities(dt: DayTensors, refs: torch.Tensor, kind: int) -> torch.
 
 
 def predict_tensors(net: nn.Module, vocab: Vocabulary, dt: DayTensors, refs: np.ndarray, idle: int,
-                    blend: float = 0.0):
+                    blend: float = 0.0, cache=None):
     """Relocations (and next activity, where the network models labels) at every reference.
 
     `blend` > 0 mixes the network's distribution with the count priors' (an ensemble with a lookup
     table; the weight is chosen on the hold-out days)."""
     refs_t = torch.as_tensor(refs, dtype=torch.long)
-    out = net.predict(dt, refs_t)
+    out = net.predict(dt, refs_t, cache)
     nxt = next_activity(out["act"], dt.act[refs_t - 1], idle) if "act" in out else None
     first = net.cfg.relocation == "first_move"
     q = out["first" if first else "marg"]

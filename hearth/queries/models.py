@@ -206,7 +206,7 @@ class NeuralQueryModel(QueryModel):
                 zk = torch.where(hit[:, None], (1 - a) * zk + a * target, zk)
             seq = torch.where((torch.arange(H + WINDOWS) == H + k - 1)[None, :, None], zk[:, None], seq)
             lg, lf = net.decode(state, ref_state, fixed, zk, dt.minutes[starts] + 10 * k, k, prior[:, k - 1],
-                                dt.since_move[starts])
+                                dt.since_move[starts], dt.context_at(starts))
             state = lg.softmax(-1)
             marg.append(state), first.append(lf.softmax(-1)), act.append(net.act_dec(zk).softmax(-1))
         return {"marg": torch.stack(marg, 1), "first": torch.stack(first, 1), "act": torch.stack(act, 1)}

@@ -1,0 +1,76 @@
+"""The incremental dynamics, the latent cache and the one-tick encoding give the same predictions
+as the full computation; the day-so-far features read only the past."""
+
+import numpy as np
+import pytest
+import torch
+
+from hearth.data import load_days, load_household
+from hearth.model.context import label_features, place_features
+from hearth.model.features import CountPrior, Vocabulary, encode_day
+from hearth.model.slatepro import DynamicsStepper, LatentCache, SlatePro, SlateProConfig
+
+
+HOMER_A = "/work/shared/homer_plus/householdA"
+
+
+@pytest.fixture(scope="module")
+def homer_days():
+    h = load_household(HOMER_A)
+    return h, load_days(HOMER_A, h, names=[f"{i:03d}" for i in range(4)])
+
+
+def _setup(homer_days):
+    household, days = homer_days
+    vocab = Vocabulary.build(household, days)
+    prior = CountPrior(vocab).fit(days[1:])
+    torch.manual_seed(0)
+    return household, days, vocab, prior, SlatePro(SlateProConfig(), vocab).eval()
+
+
+def test_stepper_matches_full_dynamics(homer_days):
+    _, days, vocab, prior, net = _setup(homer_days)
+    dt = encode_day(vocab, prior, days[0])
+    starts, H, W = torch.tensor([1, 7, 40, 102]), net.cfg.history, 6
+    with torch.no_grad():
+        z = net.encode(dt)["z"]
+        ticks = starts[:, None] + torch.arange(-H + 1, W + 1)[None]
+        pad = ticks < 0
+        seq = z[ticks.clamp(0, z.shape[0] - 1)] * ((torch.arange(H + W)[None] < H) & ~pad)[..., None]
+        minutes = dt.minutes[0] + 10 * ticks
+        stepper = DynamicsStepper(net, seq[:, :H], minutes, pad)
+        for k in range(1, W + 1):
+            full = net.dynamics(seq, minutes, pad)[:, H + k - 2]
+            assert torch.allclose(full, stepper.predicted, atol=1e-5)
+            seq = torch.where((torch.arange(H + W) == H + k - 1)[None, :, None], full[:, None], seq)
+            if k < W:
+                stepper.append(full)
+
+
+def test_cache_and_one_tick_encoding_give_the_same_prediction(homer_days):
+    _, days, vocab, prior, net = _setup(homer_days)
+    full = encode_day(vocab, prior, days[0])
+    cache = LatentCache()
+    for r in (3, 30, 31, 90):
+        refs = torch.tensor([r])
+        want = net.predict(full, refs)
+        online = encode_day(vocab, prior, days[0], refs=np.array([r]))
+        got = net.predict(online, refs, cache)
+        for key in want:
+            assert torch.allclose(want[key], got[key], atol=1e-6), (r, key)
+    assert len(cache.entries) > 0
+
+
+def test_context_features_read_only_the_past(homer_days):
+    household, days, vocab, _, _ = _setup(homer_days)
+    day = days[0]
+    slot, t = vocab.slots(day.location), 50
+    glob, per = place_features(slot, vocab.n_slots)
+    changed = slot.copy()
+    changed[t + 1:] = slot[0]  # a different future
+    g2, p2 = place_features(changed, vocab.n_slots)
+    assert np.array_equal(glob[:t + 1], g2[:t + 1]) and np.array_equal(per[:t + 1], p2[:t + 1])
+    lab = label_features(day.activity, len(household.activities))
+    other = day.activity.copy()
+    other[t:] = 0  # labels from tick t on are not readable at t
+    assert np.array_equal(lab[:t + 1], label_features(other, len(household.activities))[:t + 1])
