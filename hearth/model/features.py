@@ -247,13 +247,11 @@ class DayTensors:
 def since_last_move(location: np.ndarray) -> np.ndarray:
     """(T, M') ticks since each column last changed, counted causally and capped."""
     T = location.shape[0]
-    out = np.zeros(location.shape, dtype=np.float32)
-    last = np.zeros(location.shape[1])
-    for t in range(1, T):
-        moved = location[t] != location[t - 1]
-        last = np.where(moved, t, last)
-        out[t] = t - last
-    return np.minimum(out, MAX_SINCE_MOVE) / MAX_SINCE_MOVE
+    ticks = np.arange(T)[:, None]
+    moved = np.zeros(location.shape, dtype=bool)
+    moved[1:] = location[1:] != location[:-1]
+    last = np.maximum.accumulate(np.where(moved, ticks, 0), axis=0)  # tick of the latest move (0: none)
+    return (np.minimum(ticks - last, MAX_SINCE_MOVE) / MAX_SINCE_MOVE).astype(np.float32)
 
 
 def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndarray | None = None,
@@ -278,7 +276,7 @@ def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndar
         since_move=torch.from_numpy(since_last_move(day.location[:, vocab.movable])),
         # stored in half precision (log-probabilities and log-counts need no more): a third of the memory
         prior_time=torch.from_numpy(p_time).half(), prior_act_full=torch.from_numpy(p_act).half(),
-        prior_blank=torch.from_numpy(prior.blank(slot)).half(),
+        prior_blank=torch.from_numpy(prior.blank(slot)).half(),  # (cheap: one row per tick, broadcast)
         ctx_place=torch.from_numpy(place), ctx_object=torch.from_numpy(per_object),
         ctx_label=torch.from_numpy(label_features(observed, len(vocab.activities))),
         target_act=torch.from_numpy(np.array(day.activity, dtype=np.int64)),

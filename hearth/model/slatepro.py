@@ -183,19 +183,44 @@ class SlatePro(nn.Module):
         seq = z[ticks[:, :H].clamp(0, z.shape[0] - 1)] * (~pad[:, :H])[..., None]  # never the future
         minutes = dt.minutes[0] + 10 * ticks  # the clock runs on past the end of the day
         ref_state = F.one_hot(dt.slot[starts], self.S).float()
-        state, context = ref_state, dt.context_at(starts)
+        glob, per_object = dt.context_at(starts)
+        inputs = (seq[:, :H], minutes, pad, ref_state, fixed, prior, dt.since_move[starts], glob, per_object,
+                  dt.minutes[starts])
+        if B == 1 and steps == WINDOWS and not self.training and not torch.is_grad_enabled():
+            latents, marg, first, act_logits = self._traced_rollout(inputs)  # online: one reference
+        else:
+            latents, marg, first, act_logits = self.rollout_core(*inputs, steps=steps)
+        return {"latent": latents, "marg": marg, "first": first, "act_logits": act_logits}
+        # (B, W, d), (B, W, M, S) ×2, (B, W, A)
+
+    def rollout_core(self, history, minutes, pad, ref_state, fixed, prior, since, glob, per_object, ref_minutes,
+                     steps: int = WINDOWS):
+        """The rollout on tensors only (so that it can be traced): latents, location and first-move
+        logits, activity logits, each stacked over the steps."""
+        state, context = ref_state, (glob, per_object)
         latents, marg, first, act_logits = [], [], [], []
-        stepper = DynamicsStepper(self, seq[:, :H], minutes, pad)
+        stepper = DynamicsStepper(self, history, minutes, pad)
         for k in range(1, steps + 1):
             zk = stepper.predicted  # (B, d): the prediction of z_{r+k}
             if k < steps:
                 stepper.append(zk)
-            lg, lf = self.decode(state, ref_state, fixed, zk, dt.minutes[starts] + 10 * k, k, prior[:, k - 1],
-                                 dt.since_move[starts], context)
+            lg, lf = self.decode(state, ref_state, fixed, zk, ref_minutes + 10 * k, k, prior[:, k - 1], since, context)
             state = lg.softmax(-1)  # the soft graph is fed back
             latents.append(zk), marg.append(lg), first.append(lf), act_logits.append(self.act_dec(zk))
-        return {"latent": torch.stack(latents, 1), "marg": torch.stack(marg, 1), "first": torch.stack(first, 1),
-                "act_logits": torch.stack(act_logits, 1)}  # (B, W, d), (B, W, M, S) ×2, (B, W, A)
+        return torch.stack(latents, 1), torch.stack(marg, 1), torch.stack(first, 1), torch.stack(act_logits, 1)
+
+    def _traced_rollout(self, inputs):
+        """`rollout_core` for one reference, traced once (TorchScript: ~40 % less per-operation
+        overhead, which is most of a one-reference prediction). The trace shares the parameters,
+        so it stays right when they change."""
+        trace = self.__dict__.get("_trace")  # not a registered submodule: no state_dict entries
+        if trace is None:
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # shape asserts and constants: fixed for B = 1
+                trace = self.__dict__["_trace"] = torch.jit.trace(_RolloutCore(self), inputs, check_trace=False)
+        return trace(*inputs)
 
     @torch.no_grad()
     def predict(self, dt: DayTensors, refs: torch.Tensor, cache: "LatentCache | None" = None) -> dict[str, torch.Tensor]:
@@ -254,6 +279,15 @@ class SlatePro(nn.Module):
 
     def total_loss(self, losses: dict[str, torch.Tensor]) -> torch.Tensor:
         return sum(self.cfg.loss_scales[k] * v for k, v in losses.items())
+
+
+class _RolloutCore(nn.Module):
+    def __init__(self, net: SlatePro):
+        super().__init__()
+        self.net = net
+
+    def forward(self, *inputs):
+        return self.net.rollout_core(*inputs)
 
 
 class DynamicsStepper:
