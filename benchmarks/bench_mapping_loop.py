@@ -6,8 +6,11 @@ simulator's lidar, robot camera and room cameras; dialogue off in both, so no an
 
 1. live: the demo's own report — the predictor service's 30-minute F1 against the resident's plan
    (EVALUATION.md) — with `--mapping` (graphs from mapping/scene_graph) and without (the
-   simulator's sim/scene_graph). The two runs are the same days, but the robot acts on what was
-   predicted, so the worlds can differ a little;
+   simulator's sim/scene_graph). The two runs live the same day, but a fetching robot acts on
+   what was predicted and when (mapping adds latency at --speed 0), so their worlds can part;
+   `--threshold 1` keeps the robot still, and the two runs then live the very same day; the
+   executor also acts on mapping's graphs between ticks (on change), which the simulator does
+   not publish: `--tick-graphs-only` turns those off;
 2. same run: from the `--mapping` run's recording, the simulator's true graph and mapping's graph
    at every tick of the very same simulated day; `--model` (lookup by default) fitted on the
    observed days with the eval protocol's tuning (hearth.eval.tuning) predicts the day from each,
@@ -22,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -48,9 +52,12 @@ def run_demo(a, out: Path, mapping: bool) -> Path:
            "--assist-days", str(a.assist_days), "--seed", str(a.seed), "--data", str(a.data), "--out", str(out),
            "--no-dialogue", "--no-plots", "--model", a.model, "--threshold", str(a.threshold),
            "--speed", str(a.speed)] + (["--mapping"] if mapping else [])
+    env = dict(os.environ)
+    if mapping and a.tick_graphs_only:  # mapping's graphs at the ticks only, as the simulator publishes them
+        env["HEARTH_MAPPING_CHANGE_MIN_S"] = "1e12"
     print("running:", " ".join(cmd), flush=True)
     t = time.monotonic()
-    code = subprocess.call(cmd, cwd=ROOT)
+    code = subprocess.call(cmd, cwd=ROOT, env=env)
     if code != 0:
         raise SystemExit(f"hearth demo exited with {code}")
     run = (out / "latest").resolve()
@@ -141,6 +148,9 @@ def main(argv=None) -> int:
     ap.add_argument("--threshold", type=float, default=0.5,
                     help="the executor's fetch threshold; 1 keeps the robot still (it then cannot make two "
                          "runs' worlds differ)")
+    ap.add_argument("--tick-graphs-only", action="store_true",
+                    help="mapping publishes no graphs on change (the executor acts on every graph it gets, so "
+                         "graphs between ticks make its robot act otherwise than with the simulator's)")
     ap.add_argument("--speed", type=float, default=0.0, help="simulator speed (household s per wall s; 0: flat out)")
     ap.add_argument("--out", type=Path, default=Path("demo_out/mapping_loop"))
     ap.add_argument("--mapping-run", type=Path, help="an existing `hearth demo --mapping` run folder to score")
