@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import pickle
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from hearth.model.base import Predictor
 from hearth.queries import OBJECT, QueryConfig, QueryPolicy, oracle_answer, query_model
 from hearth.queries.beliefs import to_relocations
 
+from . import query_cache
 from .masking import mask_day
 from .metrics import ground_truth, reference_ticks
 from .protocol import tally
@@ -140,8 +142,10 @@ def evaluate_queries(predictor: Predictor, household: Household, days: list[Day]
                      seed: int = 0, config: QueryConfig | None = None, on_day=None,
                      cache: Path | None = None, answer_days: list[Day] | None = None) -> QueryEval:
     """One pass over the days with every mode's best question valued and answered. `cache`: a
-    folder keeping each day's result (a file per model tag, household, day, availability and seed),
-    so that an interrupted or parallel run (one household per process) is not computed twice.
+    folder keeping each day's result, so that an interrupted or parallel run (one household per
+    process) is not computed twice; a file is named by the content hash of everything it depends on
+    (the model's weights and thresholds, the configuration, the answer days, the day, the code:
+    hearth.eval.query_cache), so a changed checkpoint never reuses another's results.
     `answer_days`: training days on which how answers bear on other objects is counted (none: only
     the model's own conditioning)."""
     config = config or QueryConfig()
@@ -151,8 +155,11 @@ def evaluate_queries(predictor: Predictor, household: Household, days: list[Day]
     policy = QueryPolicy(model, household, config)
     start = time.perf_counter()
     result = QueryEval(household, np.asarray(predictor.thresholds, dtype=np.float64), [])
+    run = query_cache.run_key(predictor, config, answer_days) if cache is not None else None
+    if cache is not None and run is None:
+        warnings.warn(f"{predictor.name}: its content cannot be hashed, so query results are not cached")
     for day in days:
-        path = cache / f"{household.name}_{day.name}_a{availability:g}_s{seed}.pkl" if cache else None
+        path = query_cache.day_path(cache, run, household, day, availability, seed) if run else None
         if path is not None and path.exists():
             result.days.append(pickle.loads(path.read_bytes()))
         else:

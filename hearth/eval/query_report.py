@@ -32,8 +32,9 @@ def add_arguments(p) -> None:
                    "the threshold (default 0.18, the paper's)")
     g.add_argument("--query-budget", type=int, help="at most this many questions a day (default: no limit)")
     g.add_argument("--query-cache", type=Path, help="folder keeping each day's query results, so that a rerun (or "
-                   "one run per household in parallel, then one over all) reuses them; the caller keeps it "
-                   "apart per model and checkpoint")
+                   "one run per household in parallel, then one over all) reuses them; each file is keyed by "
+                   "the content hash of the model (weights, thresholds), configuration, day and code, so a "
+                   "changed checkpoint never reuses stale results")
     g.add_argument("--tune-days", help="days (of --train) on which the threshold is chosen; default: the "
                    "model's own hold-out days (the last 3 of them), or the last 3 training days")
 
