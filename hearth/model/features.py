@@ -181,13 +181,20 @@ class CountPrior:
                 full[t] = f
         return out[0], out[1]
 
-    def blank(self, slot: np.ndarray) -> np.ndarray:
-        """(T, W, M, 2(S+1)) the last-activity features when the label is unknown: no counts, stay."""
+    def blank(self, slot: np.ndarray, ticks: np.ndarray | None = None) -> np.ndarray:
+        """(T, W, M, 2(S+1)) the last-activity features when the label is unknown: no counts, stay
+        (with `ticks`, only those rows; the rest zero)."""
         S = self.vocab.n_slots
-        stay = np.eye(S, dtype=np.float32)[slot][:, None, :, :]
+        rows = slot if ticks is None else slot[ticks]
+        stay = np.eye(S, dtype=np.float32)[rows][:, None, :, :]
         one = np.concatenate([np.log(stay + 1e-4), np.zeros(stay.shape[:-1] + (1,), np.float32)], -1)
         f = np.concatenate([one, one], -1)
-        return np.broadcast_to(f, (slot.shape[0], WINDOWS) + f.shape[2:]).astype(np.float32)
+        f = np.broadcast_to(f, (rows.shape[0], WINDOWS) + f.shape[2:])
+        if ticks is None:
+            return f.astype(np.float32)
+        out = np.zeros((slot.shape[0],) + f.shape[1:], np.float32)
+        out[ticks] = f
+        return out
 
     def state_dict(self) -> dict:
         return {"time": torch.from_numpy(self.time), "act": torch.from_numpy(self.act),
@@ -267,6 +274,10 @@ def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndar
     else:
         marg = first = np.full((slot.shape[0], WINDOWS, slot.shape[1]), IGNORE, dtype=np.int64)
     place, per_object = place_features(slot, vocab.n_slots)
+
+    def store(a: np.ndarray) -> torch.Tensor:
+        return torch.from_numpy(a) if refs is not None else torch.from_numpy(a).half()
+
     return DayTensors(
         name=day.name,
         loc=torch.from_numpy(np.array(day.location, dtype=np.int64)),
@@ -274,9 +285,9 @@ def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndar
         act=torch.from_numpy(np.array(observed, dtype=np.int64)),
         minutes=torch.from_numpy(np.array(day.minutes, dtype=np.int64)),
         since_move=torch.from_numpy(since_last_move(day.location[:, vocab.movable])),
-        # stored in half precision (log-probabilities and log-counts need no more): a third of the memory
-        prior_time=torch.from_numpy(p_time).half(), prior_act_full=torch.from_numpy(p_act).half(),
-        prior_blank=torch.from_numpy(prior.blank(slot)).half(),  # (cheap: one row per tick, broadcast)
+        # stored in half precision (log-probabilities and log-counts need no more): a third of the
+        # memory of the training days; online (refs) the conversion is not worth its time
+        prior_time=store(p_time), prior_act_full=store(p_act), prior_blank=store(prior.blank(slot, refs)),
         ctx_place=torch.from_numpy(place), ctx_object=torch.from_numpy(per_object),
         ctx_label=torch.from_numpy(label_features(observed, len(vocab.activities))),
         target_act=torch.from_numpy(np.array(day.activity, dtype=np.int64)),

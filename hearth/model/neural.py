@@ -94,6 +94,15 @@ class NeuralPredictor(Predictor):
         idle = household.activity_index.get("idle", 0)
         return predict_tensors(self.net, self.vocab, dt, refs, idle, self.blend, self.latents)
 
+    def warm_up(self, household: Household) -> None:
+        """One prediction on a made-up day, so that one-time costs (tracing the one-reference
+        rollout: about a second) are paid at installation rather than on a live tick."""
+        T = household.n_ticks
+        day = Day("warm-up", household.start_minute + household.dt_minutes * np.arange(T), np.zeros(T, np.int64),
+                  np.zeros((T, household.n_nodes), np.int64))
+        self.predict_day(household, day, np.array([T // 2]))
+        self.latents.clear()
+
     # ---- checkpoints ----
     def save(self, path: str | Path) -> Path:
         return checkpoint.save(path, {

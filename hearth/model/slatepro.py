@@ -220,6 +220,8 @@ class SlatePro(nn.Module):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # shape asserts and constants: fixed for B = 1
                 trace = self.__dict__["_trace"] = torch.jit.trace(_RolloutCore(self), inputs, check_trace=False)
+            for _ in range(2):  # the executor optimises on its first runs: pay that here, not on a later tick
+                trace(*inputs)
         return trace(*inputs)
 
     @torch.no_grad()

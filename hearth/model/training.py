@@ -35,7 +35,7 @@ class TrainConfig:
     patience: int = 5  # epochs without a better validation F1 before stopping
     seed: int = 0
     availability: float | None = None  # fixed label availability, or None: drawn per day per epoch
-    val_availability: tuple = (0.0, 1.0)  # validation F1 is the mean over these
+    val_availability: tuple = AVAILABILITY_LEVELS  # hold-out F1 (early stopping, thresholds) pooled over these
     grad_clip: float = 1.0
     threads: int = 1  # on 2 shared cores one thread was 3x faster than two (no spinning workers)
     max_minutes: float | None = None  # optional wall-clock budget (makes a run depend on machine load)

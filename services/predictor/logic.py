@@ -379,6 +379,8 @@ class PredictorLogic:
     def install(self, model: Predictor) -> None:
         """Swap in a fitted model (from a TrainJob or a checkpoint); the next prediction uses it."""
         self.model, self.model_name, self._training = model, getattr(model, "name", type(model).__name__), False
+        if hasattr(model, "warm_up"):  # one-time costs (a traced rollout) now, not on the next tick
+            model.warm_up(self.household)
         if self.store is not None:
             self.store.save_model(self.model_name, model)
         log.info("model %s installed", self.model_name)
