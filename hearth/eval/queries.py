@@ -28,6 +28,7 @@ from .metrics import ground_truth, reference_ticks
 from .protocol import tally
 
 MODES = {"free": ("activity", "object"), "object": ("object",), "activity": ("activity",)}
+ANSWER_OPTIONS: dict = {}  # hearth.queries.likelihood.AnswerLikelihood options
 THRESHOLD_GRID = np.round(np.concatenate([np.arange(0.0, 1.0, 0.05), np.arange(1.0, 3.01, 0.1)]), 3)
 
 
@@ -151,11 +152,11 @@ def evaluate_queries(predictor: Predictor, household: Household, days: list[Day]
     config = config or QueryConfig()
     model = query_model(predictor)
     if answer_days:
-        model.fit_answers(household, answer_days)
+        model.fit_answers(household, answer_days, **ANSWER_OPTIONS)
     policy = QueryPolicy(model, household, config)
     start = time.perf_counter()
     result = QueryEval(household, np.asarray(predictor.thresholds, dtype=np.float64), [])
-    run = query_cache.run_key(predictor, config, answer_days) if cache is not None else None
+    run = query_cache.run_key(predictor, config, answer_days, ANSWER_OPTIONS) if cache is not None else None
     if cache is not None and run is None:
         warnings.warn(f"{predictor.name}: its content cannot be hashed, so query results are not cached")
     for day in days:

@@ -10,6 +10,13 @@ is counted over every reference of the training days (the answers as the oracle 
 and the model's own move probability of m' is updated by Bayes' rule on the odds:
 odds'(m') = odds(m') · LR(u, m'), destinations keeping their proportions. The asked object itself is
 conditioned exactly (Beliefs.answer_object). Smoothing `alpha` counts per cell.
+
+Which objects go together depends on the hour (the bowl with the milk at breakfast, with the pot at
+dinner), so by default the ratios are counted on the training references within 30 minutes of the
+reference's clock, shrunk towards the all-day ratios. On the hold-out days 054–059 (never scored)
+with the context-head checkpoints this lifted the gain from free-choice questions at ≤ 18 % asked
+from +0.033 to +0.058 F1 (+0.051 to +0.068 on the less consistent objects); windows of 60, 120 and
+180 minutes gave less (docs/results/queries_validation.md).
 """
 
 from __future__ import annotations
@@ -23,12 +30,18 @@ from .questions import HORIZON
 
 
 class AnswerLikelihood:
-    def __init__(self, household: Household, days: list[Day], alpha: float = 1.0, max_ratio: float = 20.0):
-        mv, A = household.movable, len(household.activities)
+    """`window_minutes` > 0: the ratios are counted on the training references within that many
+    minutes of the reference's clock (which objects go together depends on the hour: the bowl with
+    the milk at breakfast, with the pot at dinner), shrunk towards the all-day ratios with
+    `shrink` pseudo-references; 0: all day alike."""
+
+    def __init__(self, household: Household, days: list[Day], alpha: float = 1.0, max_ratio: float = 20.0,
+                 window_minutes: float = 30.0, shrink: float = 20.0):
+        A = len(household.activities)
         idle = household.activity_index.get("idle", -1)
-        moved_rows, act_rows = [], []
+        moved_rows, act_rows, minute_rows = [], [], []
         for day in days:
-            loc = day.location[:, mv]
+            loc = day.location[:, household.movable]
             T = loc.shape[0]
             refs = np.arange(1, T - WINDOWS)
             fut = loc[refs[:, None] + np.arange(1, HORIZON + 1)[None]]  # (R, H, M)
@@ -40,33 +53,54 @@ class AnswerLikelihood:
                         ans[i] = a
                         break
             act_rows.append(ans)
-        moved = np.concatenate(moved_rows).astype(np.float64)  # (N, M)
-        act = np.concatenate(act_rows)
+            minute_rows.append(np.asarray(day.minutes)[refs])
+        self.moved = np.concatenate(moved_rows).astype(np.float64)  # (N, M)
+        self.answer = np.eye(A + 1)[np.concatenate(act_rows)]  # (N, A+1)
+        self.minutes = np.concatenate(minute_rows).astype(np.float64)
+        self.alpha, self.max_ratio, self.no_activity = alpha, max_ratio, A
+        self.window, self.shrink = float(window_minutes), float(shrink)
+        (self.activity, self.object), self._probs = self._tables(np.ones(len(self.moved), dtype=bool), None)  # all day
+        self._at: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _tables(self, rows: np.ndarray, prior):
+        """((A+1, M) activity-answer ratios, (2, M, M) [no, yes][m, m'] object-answer ratios) from
+        the references `rows`, and the conditional probabilities they come from; `prior` (the
+        all-day probabilities) as pseudo-counts."""
+        moved, onehot, a = self.moved[rows], self.answer[rows], self.alpha
         n1 = moved.sum(0)  # references where m' moves
         n0 = len(moved) - n1
-        onehot = np.eye(A + 1)[act]  # (N, A+1)
-        # activity answers: p(u | m' moves) / p(u | m' stays), (A+1, M)
-        c1 = onehot.T @ moved
-        c0 = onehot.T @ (1 - moved)
-        U = A + 1
-        self.activity = self._ratio((c1 + alpha) / (n1 + alpha * U), (c0 + alpha) / (n0 + alpha * U), max_ratio)
-        # object answers: yes/no about m given m' moves or stays, (2, M, M) [no, yes][m, m']
-        yes1, yes0 = moved.T @ moved, moved.T @ (1 - moved)
-        no1, no0 = n1[None, :] - yes1, n0[None, :] - yes0
-        self.object = np.stack([
-            self._ratio((no1 + alpha) / (n1 + 2 * alpha), (no0 + alpha) / (n0 + 2 * alpha), max_ratio),
-            self._ratio((yes1 + alpha) / (n1 + 2 * alpha), (yes0 + alpha) / (n0 + 2 * alpha), max_ratio)])
-        self.no_activity = A
+        U = onehot.shape[1]
+        c1, c0 = onehot.T @ moved, onehot.T @ (1 - moved)  # (U, M)
+        yes1, yes0 = moved.T @ moved, moved.T @ (1 - moved)  # (M, M)
+        if prior is None:  # additive smoothing
+            act1, act0 = (c1 + a) / (n1 + a * U), (c0 + a) / (n0 + a * U)
+            y1, y0 = (yes1 + a) / (n1 + 2 * a), (yes0 + a) / (n0 + 2 * a)
+        else:  # shrunk towards the all-day probabilities
+            k = self.shrink
+            act1, act0 = (c1 + k * prior[0]) / (n1 + k), (c0 + k * prior[1]) / (n0 + k)
+            y1, y0 = (yes1 + k * prior[2]) / (n1 + k), (yes0 + k * prior[3]) / (n0 + k)
+        r = self._ratio
+        return (r(act1, act0), np.stack([r(1 - y1, 1 - y0), r(y1, y0)])), (act1, act0, y1, y0)
 
-    @staticmethod
-    def _ratio(p1, p0, max_ratio):
-        return np.clip(p1 / p0, 1.0 / max_ratio, max_ratio)
+    def _ratio(self, p1, p0):
+        return np.clip(p1 / np.maximum(p0, 1e-12), 1.0 / self.max_ratio, self.max_ratio)
 
-    def ratios(self, kind: str, obj: int = -1, moves: bool = False, activity: int = -1) -> np.ndarray:
-        """(M,) likelihood ratio of the answer for every object."""
+    def _tables_at(self, minute: float | None):
+        if self.window <= 0 or minute is None:
+            return self.activity, self.object
+        key = int(minute) // 10
+        if key not in self._at:
+            near = np.abs(self.minutes - 10 * key) <= self.window
+            self._at[key] = self._tables(near, self._probs)[0]
+        return self._at[key]
+
+    def ratios(self, kind: str, obj: int = -1, moves: bool = False, activity: int = -1,
+               minute: float | None = None) -> np.ndarray:
+        """(M,) likelihood ratio of the answer for every object (at the reference's `minute` of day)."""
+        act, objs = self._tables_at(minute)
         if kind == "object":
-            return self.object[int(moves), obj]
-        return self.activity[self.no_activity if activity < 0 else activity]
+            return objs[int(moves), obj]
+        return act[self.no_activity if activity < 0 else activity]
 
 
 def update(dist: np.ndarray, cur: np.ndarray, ratio: np.ndarray) -> np.ndarray:

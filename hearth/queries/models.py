@@ -59,21 +59,23 @@ class QueryModel:
         self.predictor = predictor
         self.likelihood = None  # AnswerLikelihood: how an answer bears on the other objects
 
-    def fit_answers(self, household: Household, days: list[Day]) -> "QueryModel":
-        """Count, on training days, how each answer bears on every object (hearth.queries.likelihood)."""
+    def fit_answers(self, household: Household, days: list[Day], **options) -> "QueryModel":
+        """Count, on training days, how each answer bears on every object (hearth.queries.likelihood;
+        `options` go to AnswerLikelihood)."""
         from .likelihood import AnswerLikelihood
 
-        self.likelihood = AnswerLikelihood(household, days)
+        self.likelihood = AnswerLikelihood(household, days, **options)
         return self
 
-    def _with_answer(self, post: Beliefs, a: Asked) -> Beliefs:
+    def _with_answer(self, ctx, post: Beliefs, a: Asked) -> Beliefs:
         """The asked object conditioned exactly; the others by the training days' likelihood ratio."""
         if self.likelihood is not None:
             from dataclasses import replace
 
             from .likelihood import update
 
-            ratio = self.likelihood.ratios(a.kind, a.obj, a.moves, a.activity)
+            minute = float(ctx["day"].minutes[a.ref])
+            ratio = self.likelihood.ratios(a.kind, a.obj, a.moves, a.activity, minute)
             post = replace(post, dist=update(post.dist, post.cur, ratio))
         return post.answer_object(a.obj, a.moves) if a.kind == OBJECT else post
 
@@ -86,7 +88,7 @@ class QueryModel:
         return [from_relocations(rel, i, day.location[int(r), h.movable]) for i, r in enumerate(refs)]
 
     def conditioned(self, ctx, base: dict[int, Beliefs], asked: list[Asked]) -> list[Beliefs]:
-        return [self._with_answer(base[a.ref], a) for a in asked]
+        return [self._with_answer(ctx, base[a.ref], a) for a in asked]
 
 
 class NeuralQueryModel(QueryModel):
@@ -147,7 +149,7 @@ class NeuralQueryModel(QueryModel):
             refs = np.array([a.ref for a in chunk])
             out = self._rollout(ctx, refs, (chunk, base))
             for a, b in zip(chunk, self._beliefs(ctx, refs, out)):
-                result.append(self._with_answer(b, a))
+                result.append(self._with_answer(ctx, b, a))
         return result
 
     # ---- rollouts with an injected answer ----

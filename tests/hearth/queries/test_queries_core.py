@@ -96,6 +96,10 @@ def test_answer_likelihood_from_training_days():
     assert yes[fork] > yes[book]  # the cutlery goes with the bowl more than the book does
     meal = lk.ratios("activity", activity=h.activity_index["breakfast"])
     assert meal[bowl] > 1 and lk.ratios("activity")[bowl] < meal[bowl]  # "none" says less about the bowl
+    morning = lk.ratios("object", bowl, True, minute=8 * 60)  # counted near 8:00, shrunk to the all-day ones
+    assert not np.allclose(morning, yes) and np.all((morning >= 1 / 20) & (morning <= 20))
+    flat = AnswerLikelihood(h, days, shrink=1e9)  # infinite shrinkage: the all-day ratios at every hour
+    assert np.allclose(flat.ratios("object", bowl, True, minute=8 * 60), yes, rtol=1e-4)
     b = _beliefs(np.random.default_rng(2))
     d = update(b.dist, b.cur, np.array([4.0, 1.0, 0.25, 1.0]))
     assert np.allclose(d.sum(-1), 1.0) and np.allclose(d[:, 1], b.dist[:, 1])
