@@ -76,7 +76,7 @@ class NeuralPredictor(Predictor):
     def retune(self, household: Household, holdout_days: list[Day]) -> dict:
         """Choose the prior blend and thresholds again on hold-out days (the network is unchanged);
         the same step that ends `fit`."""
-        val = ValidationSet(household, self.vocab, self.prior, holdout_days, self.train_config.val_availability,
+        val = ValidationSet(household, self.vocab, self.prior, holdout_days, self.train_config.threshold_availability,
                             self.train_config.seed)
         out = choose_blend(self.net, val, household.activity_index.get("idle", 0), blend_grid(self.net))
         self.net.eval()

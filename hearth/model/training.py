@@ -35,7 +35,8 @@ class TrainConfig:
     patience: int = 5  # epochs without a better validation F1 before stopping
     seed: int = 0
     availability: float | None = None  # fixed label availability, or None: drawn per day per epoch
-    val_availability: tuple = AVAILABILITY_LEVELS  # hold-out F1 (early stopping, thresholds) pooled over these
+    val_availability: tuple = (0.0, 1.0)  # early stopping: the mean hold-out F1 over these
+    threshold_availability: tuple = AVAILABILITY_LEVELS  # decision thresholds and blend: hold-out pooled over these
     grad_clip: float = 1.0
     threads: int = 1  # on 2 shared cores one thread was 3x faster than two (no spinning workers)
     max_minutes: float | None = None  # optional wall-clock budget (makes a run depend on machine load)
@@ -196,6 +197,8 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
         if bar:
             bar.stop()
     net.load_state_dict(best["state"])
+    if tuple(cfg.threshold_availability) != tuple(cfg.val_availability):
+        val = ValidationSet(household, vocab, prior, val_days, cfg.threshold_availability, cfg.seed)
     blend = choose_blend(net, val, idle, blend_grid(net))
     return {"history": history, "best_epoch": best["epoch"], "best_val_f1": blend["val_f1"],
             "network_val_f1": best["f1"], "thresholds": blend["thresholds"], "blend": blend["blend"],
