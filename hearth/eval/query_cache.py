@@ -10,6 +10,7 @@ and ground truth). A predictor whose content cannot be hashed is never cached.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import pickle
@@ -62,7 +63,9 @@ def model_hash(predictor) -> str | None:
     return h.hexdigest()
 
 
+@functools.lru_cache(maxsize=1)
 def code_hash() -> str:
+    """Of the source as this process first read it (an edit while a run goes on does not relabel it)."""
     h = hashlib.sha256()
     for part in _CODE:
         p = _HEARTH / part
