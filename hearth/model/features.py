@@ -276,7 +276,10 @@ def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndar
     place, per_object = place_features(slot, vocab.n_slots)
 
     def store(a: np.ndarray) -> torch.Tensor:
-        return torch.from_numpy(a) if refs is not None else torch.from_numpy(a).half()
+        if refs is None:
+            return torch.from_numpy(a).half()
+        a[refs] = a[refs].astype(np.float16)  # the same rounding, on the rows that are read only
+        return torch.from_numpy(a)
 
     return DayTensors(
         name=day.name,

@@ -57,7 +57,7 @@ def test_cache_and_one_tick_encoding_give_the_same_prediction(homer_days):
         online = encode_day(vocab, prior, days[0], refs=np.array([r]))
         got = net.predict(online, refs, cache)
         for key in want:
-            assert torch.allclose(want[key], got[key], atol=2e-3), (r, key)  # priors: half vs float
+            assert torch.allclose(want[key], got[key], atol=1e-6), (r, key)
     assert len(cache.entries) > 0
 
 
