@@ -13,13 +13,16 @@ import argparse
 import os
 import time
 
-import numpy as np
-import torch
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # one core: no BLAS worker threads
+    os.environ.setdefault(_v, "1")
 
-from hearth.data import load_days, load_household
-from hearth.model import build
-from hearth.model.neural import load_predictor
-from hearth.queries import QueryConfig, QueryPolicy, query_model
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from hearth.data import load_days, load_household  # noqa: E402
+from hearth.model import build  # noqa: E402
+from hearth.model.neural import load_predictor  # noqa: E402
+from hearth.queries import QueryConfig, QueryPolicy, query_model  # noqa: E402
 
 
 def _timed(fn):

@@ -61,6 +61,8 @@ class AnswerLikelihood:
         self.window, self.shrink = float(window_minutes), float(shrink)
         (self.activity, self.object), self._probs = self._tables(np.ones(len(self.moved), dtype=bool), None)  # all day
         self._at: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for minute in np.unique(self.minutes // 10 * 10) if self.window > 0 else []:
+            self._tables_at(minute)  # every 10 minutes of the day now, not while choosing a question
 
     def _tables(self, rows: np.ndarray, prior):
         """((A+1, M) activity-answer ratios, (2, M, M) [no, yes][m, m'] object-answer ratios) from
