@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import itertools
 import threading
+import time
 from dataclasses import dataclass
 
-from hearth.bus import BusError, keys
+from hearth.bus import BusError, BusTimeout, keys
 from hearth.msgs import Answer, Question, QuestionKind
 from hearth.runtime import ConfigError, Service, ServiceConfig, option, resolve_path
 
@@ -29,6 +30,9 @@ def question_key(home: str) -> str:
 
 def answer_key(home: str) -> str:
     return keys.topic(home, "dialogue", "answer")
+
+
+RETRY_S = 0.25  # a question that finds no answerer yet is asked again after this, until its timeout
 
 
 def terminal_key(home: str) -> str:
@@ -90,11 +94,20 @@ class DialogueService(Service):
     def _ask_queryable(self, key: str, asking: Asking) -> str | None:
         q = Question(id=asking.id, kind=_kind_enum(asking.kind), text=asking.text, about=asking.about,
                      timeout_s=asking.timeout_s)
-        try:
-            a = self.bus.request(key, q, Answer, timeout=asking.timeout_s)
-        except BusError as e:  # nobody there, or no reply in time: no answer
-            self.log.info("question %d: %s", asking.id, e)
-            return None
+        deadline = time.monotonic() + asking.timeout_s
+        while True:
+            try:
+                a = self.bus.request(key, q, Answer, timeout=max(deadline - time.monotonic(), 0.1))
+                break
+            except BusTimeout as e:  # back early: nobody serves the key yet (just starting?): ask again
+                if deadline - time.monotonic() > RETRY_S:
+                    time.sleep(RETRY_S)
+                    continue
+                self.log.info("question %d: %s", asking.id, e)
+                return None
+            except BusError as e:  # an error reply: no answer
+                self.log.info("question %d: %s", asking.id, e)
+                return None
         return a.answer if a.answered else None
 
     def _ask_resident(self, asking: Asking) -> str | None:

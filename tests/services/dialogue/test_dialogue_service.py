@@ -7,6 +7,7 @@ it chooses goes through dialogue/ask and the answer gives a second, conditioned 
 from __future__ import annotations
 
 import io
+import threading
 import time
 
 import pytest
@@ -85,9 +86,21 @@ def test_no_answer_and_garbled_answers_are_not_answered():
         runner.stop()
     runner = _runner(InMemoryNetwork(), answerer="terminal")  # nobody at the terminal
     try:
-        got = runner.service.on_ask(Question(kind=ACT))
+        got = runner.service.on_ask(Question(kind=ACT, timeout_s=1.0))
         assert not got.answered and got.timeout
     finally:
+        runner.stop()
+    net = InMemoryNetwork()
+    runner = _runner(net, answerer="terminal")  # the person starts `hearth ask` just after the question
+    late = InMemoryBus(HOME, "terminal", net)
+    timer = threading.Timer(0.6, lambda: late.serve(terminal_key(HOME), Question,
+                                                     lambda q: Answer(question_id=q.id, answer="yes", answered=True)))
+    timer.start()
+    try:
+        got = runner.service.on_ask(Question(kind=OBJ, about="bowl", timeout_s=5.0))
+        assert got.answered and got.answer == "yes"
+    finally:
+        timer.join()
         runner.stop()
 
 
