@@ -8,6 +8,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from hearth.bus import ZenohBus, keys
 from hearth.msgs import Answer, Question, QuestionKind
 from services.dialogue.service import answer_key, question_key
@@ -35,7 +37,10 @@ def test_a_person_answers_at_the_terminal(zenoh_router, hearth_process):
             person.stdin.flush()  # typed ahead: read when the question comes
             ans = bus.request(keys.ask(home), Question(id=11, kind=QuestionKind.QUESTION_KIND_OBJECT, about="coffee",
                                                        timeout_s=40), Answer, timeout=50)
-            assert ans.answered and ans.answer == "yes" and ans.question_id == 11
+            if not ans.answered:  # say what each side saw
+                person.kill()
+                pytest.fail(f"{ans}\ndialogue:\n{dialogue.output}\nhearth ask:\n{person.communicate()[0]}")
+            assert ans.answer == "yes" and ans.question_id == 11
             time.sleep(0.5)
         out, _ = person.communicate(timeout=20)
         assert "Will you need the coffee in the next half hour?" in out
