@@ -29,10 +29,10 @@ HEADLINE_WINDOW = 3  # 30 minutes
 
 @dataclass
 class TrainConfig:
-    epochs: int = 15  # at most; early stopping may end sooner
+    epochs: int = 30  # at most; early stopping may end sooner (15 capped B and C while still improving)
     lr: float = 2e-3
     weight_decay: float = 0.0
-    patience: int = 5  # epochs without a better validation F1 before stopping
+    patience: int = 6  # epochs without a better validation F1 before stopping
     seed: int = 0
     availability: float | None = None  # fixed label availability, or None: drawn per day per epoch
     val_availability: tuple = (0.0, 1.0)  # early stopping: the mean hold-out F1 over these
