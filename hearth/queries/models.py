@@ -14,7 +14,7 @@ In every case the asked object's own distribution is then conditioned exactly
 counted training days, every other object's move odds are updated by how that answer goes with its
 moves there (hearth.queries.likelihood).
 
-The rollouts here re-use the networks' public modules (dynamics, decode, encoders, step) and mirror
+The rollouts here re-use the networks' public modules (DynamicsStepper, decode, encoders, step) and mirror
 their `rollout` loops, adding the injection; nothing in hearth.model is changed.
 """
 
@@ -30,6 +30,7 @@ from hearth.data import Day, Household
 from hearth.model.base import WINDOWS, Predictor
 from hearth.model.features import DayTensors, encode_day
 from hearth.model.layers import soft_adjacency
+from hearth.model.slatepro import DynamicsStepper
 from hearth.model.training import prior_probabilities
 
 from .beliefs import Beliefs, from_relocations
@@ -182,17 +183,17 @@ class NeuralQueryModel(QueryModel):
         fixed, prior = net.fixed_adjacency(dt), dt.prior_at(starts)
         ticks = starts[:, None] + torch.arange(-H + 1, WINDOWS + 1)[None]
         pad = ticks < 0
-        hist = torch.arange(H + WINDOWS)[None] < H
-        seq = z[ticks.clamp(0, z.shape[0] - 1)] * (hist & ~pad)[..., None]
+        history = z[ticks[:, :H].clamp(0, z.shape[0] - 1)] * (~pad[:, :H])[..., None]
         minutes = dt.minutes[0] + 10 * ticks
+        stepper = DynamicsStepper(net, history, minutes, pad)
         ref_state = F.one_hot(dt.slot[starts], S).float()
-        state = ref_state
+        state, context = ref_state, dt.context_at(starts)
         inj_step, inj_act, inj_obj = torch.zeros(B, dtype=torch.long), None, None
         if inject is not None:
             inj_step, inj_act, inj_obj = self._slatepro_answers(ctx, inject)
         marg, first, act = [], [], []
         for k in range(1, WINDOWS + 1):
-            zk = net.dynamics(seq, minutes, pad)[:, H + k - 2]
+            zk = stepper.predicted
             hit = inj_step == k
             if hit.any():
                 target = inj_act.clone()
@@ -206,9 +207,10 @@ class NeuralQueryModel(QueryModel):
                     target[rows] = net.encode_objects(prev, adj, dt.minutes[starts[rows]] + 10 * k)
                 a = torch.where(inj_obj[0], self.alpha_object, self.alpha)[:, None]
                 zk = torch.where(hit[:, None], (1 - a) * zk + a * target, zk)
-            seq = torch.where((torch.arange(H + WINDOWS) == H + k - 1)[None, :, None], zk[:, None], seq)
+            if k < WINDOWS:
+                stepper.append(zk)  # the answered latent is what later steps attend to
             lg, lf = net.decode(state, ref_state, fixed, zk, dt.minutes[starts] + 10 * k, k, prior[:, k - 1],
-                                dt.since_move[starts], dt.context_at(starts))
+                                dt.since_move[starts], context)
             state = lg.softmax(-1)
             marg.append(state), first.append(lf.softmax(-1)), act.append(net.act_dec(zk).softmax(-1))
         return {"marg": torch.stack(marg, 1), "first": torch.stack(first, 1), "act": torch.stack(act, 1)}
