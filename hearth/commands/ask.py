@@ -12,7 +12,7 @@ does anything the dialogue service cannot read; either way the prediction stays 
 from __future__ import annotations
 
 import argparse
-import select
+import queue
 import sys
 import threading
 
@@ -27,26 +27,35 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def read_line(stream, timeout_s: float) -> str | None:
-    """A line typed within `timeout_s`, or None."""
-    if hasattr(stream, "fileno"):
-        try:
-            ready, _, _ = select.select([stream], [], [], max(timeout_s, 0.0))
-        except (OSError, ValueError):  # not a selectable stream (e.g. a test's StringIO)
-            ready = [stream]
-        if not ready:
-            return None
-    line = stream.readline()
-    return line.strip() if line else None
-
-
 class TerminalAnswerer:
-    """Serves Question -> Answer from what a person types (`stream`, `out`: the terminal)."""
+    """Serves Question -> Answer from what a person types (`stream`, `out`: the terminal).
+
+    A reader thread takes every line as it is typed (a line typed ahead of a question answers it);
+    waiting on that queue, not on select() over a buffered stream, cannot miss a line the stream
+    has already buffered."""
 
     def __init__(self, stream=None, out=None):
         self.stream, self.out = stream or sys.stdin, out or sys.stdout
         self.asked = 0
         self.done = threading.Event()
+        self.lines: queue.Queue = queue.Queue()
+        self.closed = False  # the input has ended: every later question gets no answer at once
+        threading.Thread(target=self._read, name="terminal-input", daemon=True).start()
+
+    def _read(self) -> None:
+        for line in iter(self.stream.readline, ""):
+            self.lines.put(line.strip())
+        self.lines.put(None)
+
+    def _next_line(self, timeout_s: float) -> str | None:
+        if self.closed:
+            return None
+        try:
+            line = self.lines.get(timeout=timeout_s)
+        except queue.Empty:
+            return None
+        self.closed = line is None
+        return line
 
     def __call__(self, q):
         from hearth.msgs import Answer
@@ -54,7 +63,7 @@ class TerminalAnswerer:
         timeout = q.timeout_s if q.timeout_s > 0 else 30.0
         hint = "yes / no" if q.about else "an activity, or 'none'"
         print(f"\n{q.text}  [{hint}; {timeout:.0f} s]", file=self.out, flush=True)
-        text = read_line(self.stream, timeout)
+        text = self._next_line(timeout)
         self.asked += 1
         if text is None:
             print("(no answer)", file=self.out, flush=True)
