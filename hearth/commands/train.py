@@ -38,6 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="JSON object of model options, e.g. '{\"d_latent\": 16}'")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: faster than 2 on 2 busy cores)")
     p.add_argument("--max-minutes", type=float, help="wall-clock budget for training (default none; a budget makes the result depend on machine load)")
+    p.add_argument("--ema", type=float, dest="ema_decay",
+                   help="decay per step of a moving average of the weights, validated and kept instead of the last "
+                        "step's (default: the training config's)")
     p.add_argument("--out", required=True, type=Path, help="output folder: MODEL_HOUSEHOLD.pt and MODEL_HOUSEHOLD.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -76,7 +79,8 @@ def main(argv: list[str]) -> int:
             console.print(f"[red]hearth train: --availability must be in 0…100, got {args.availability}[/]")
             return 2
         train_cfg["availability"] = args.availability / 100
-    for key, value in (("epochs", args.epochs), ("patience", args.patience), ("max_minutes", args.max_minutes)):
+    for key, value in (("epochs", args.epochs), ("patience", args.patience), ("max_minutes", args.max_minutes),
+                       ("ema_decay", args.ema_decay)):
         if value is not None:
             train_cfg[key] = value
     try:

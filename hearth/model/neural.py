@@ -124,7 +124,7 @@ class NeuralPredictor(Predictor):
         if self.name == "slatepro":
             config.setdefault("use_context", False)  # checkpoints from before the context head
         self.config = _from_dict(self.config_class, config)
-        self.train_config = _from_dict(TrainConfig, d["train_config"])
+        self.train_config = _from_dict(TrainConfig, {"ema_decay": 0.0, **d["train_config"]})  # before the average
         self.vocab = Vocabulary.from_dict(d["vocab"])
         self.prior = CountPrior.from_state(self.vocab, d["prior"])
         self.net = self.net_class(self.config, self.vocab)

@@ -38,8 +38,13 @@ class TrainConfig:
     val_availability: tuple = (0.0, 1.0)  # early stopping: the mean hold-out F1 over these
     threshold_availability: tuple = AVAILABILITY_LEVELS  # decision thresholds and blend: hold-out pooled over these
     grad_clip: float = 1.0
+    ema_decay: float = 0.99  # > 0: validate and keep a moving average of the weights (per step; 0: the last step's)
     threads: int = 1  # on 2 shared cores one thread was 3x faster than two (no spinning workers)
     max_minutes: float | None = None  # optional wall-clock budget (makes a run depend on machine load)
+
+    def __post_init__(self):
+        if not 0.0 <= self.ema_decay < 1.0:
+            raise ValueError(f"ema_decay must be in [0, 1), got {self.ema_decay}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -156,6 +161,7 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
     encoded = [encode_day(vocab, prior, d, leave_out=True) for d in train_days]
     val = ValidationSet(household, vocab, prior, val_days, cfg.val_availability, cfg.seed)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    ema = WeightAverage(net, cfg.ema_decay) if cfg.ema_decay > 0 else None
     best = {"f1": -1.0, "epoch": -1, "state": copy.deepcopy(net.state_dict()), "thresholds": np.full(WINDOWS, 0.5)}
     history = []
     start, cpu_start = time.monotonic(), time.process_time()
@@ -173,15 +179,18 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
                 total.backward()
                 nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip)
                 opt.step()
+                if ema is not None:
+                    ema.update(net)
                 for k, v in losses.items():
                     sums[k] = sums.get(k, 0.0) + float(v.detach()) / len(encoded)
                 if bar:
                     bar.advance(task)
-            f1, per, th = val.score(net, idle)
+            scored = ema.net if ema is not None else net
+            f1, per, th = val.score(scored, idle)
             history.append({"epoch": epoch, "losses": sums, "val_f1": f1, "val_f1_by_availability": per,
                             "seconds": time.monotonic() - start})
             if f1 > best["f1"]:
-                best.update(f1=f1, epoch=epoch, state=copy.deepcopy(net.state_dict()), thresholds=th)
+                best.update(f1=f1, epoch=epoch, state=copy.deepcopy(scored.state_dict()), thresholds=th)
             info = " ".join(f"{k}={v:.3f}" for k, v in sums.items())
             msg = f"epoch {epoch} val F1 {f1:.3f} ({', '.join(f'{int(p*100)}%={v:.3f}' for p, v in per.items())}) best {best['f1']:.3f}@{best['epoch']}"
             if bar:
@@ -204,6 +213,19 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
             "network_val_f1": best["f1"], "thresholds": blend["thresholds"], "blend": blend["blend"],
             "blend_trials": blend["blend_trials"], "seconds": time.monotonic() - start,
             "cpu_seconds": time.process_time() - cpu_start}
+
+
+class WeightAverage:
+    """An exponential moving average of a network's parameters, updated after every optimiser step
+    (Polyak averaging: a smoother point than the last step's weights, at no cost at inference)."""
+
+    def __init__(self, net: nn.Module, decay: float):
+        self.net, self.decay = copy.deepcopy(net), decay
+
+    @torch.no_grad()
+    def update(self, net: nn.Module) -> None:
+        for avg, p in zip(self.net.parameters(), net.parameters()):
+            avg.lerp_(p, 1.0 - self.decay)
 
 
 def _progress(enabled: bool):

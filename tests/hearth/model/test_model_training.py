@@ -1,0 +1,46 @@
+"""The training loop's weight average and learning-rate schedule (logic only, a tiny network)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from hearth.model.training import WeightAverage
+
+
+def test_weight_average_lags_the_weights_by_its_decay():
+    net = nn.Linear(3, 2)
+    avg = WeightAverage(net, decay=0.75)
+    start = [p.detach().clone() for p in avg.net.parameters()]
+    with torch.no_grad():
+        for p in net.parameters():
+            p.add_(4.0)
+    avg.update(net)
+    for a, s in zip(avg.net.parameters(), start):
+        torch.testing.assert_close(a, s + 1.0)  # a quarter of the way to the new weights
+    assert avg.net is not net
+
+
+def test_weight_average_with_no_decay_is_the_last_step():
+    net = nn.Linear(3, 2)
+    avg = WeightAverage(net, decay=0.0)
+    with torch.no_grad():
+        for p in net.parameters():
+            p.mul_(-2.0)
+    avg.update(net)
+    for a, p in zip(avg.net.parameters(), net.parameters()):
+        torch.testing.assert_close(a, p)
+
+
+def test_hearth_train_keeps_the_weight_average_and_refuses_a_bad_decay(tmp_path, capsys):
+    from hearth.commands import train as train_cmd
+    from hearth.model.neural import load_predictor
+
+    common = ["--data", "/work/shared/homer_plus", "--household", "C", "--train-days", "000-002", "--holdout", "1",
+              "--epochs", "1", "--config", '{"d_latent": 8, "gnn_hidden": 8, "history": 8, "overshoot_starts": 4}',
+              "--quiet", "--out", str(tmp_path)]
+    assert train_cmd.main(common + ["--ema", "1.5"]) == 2
+    assert "ema_decay must be in [0, 1)" in capsys.readouterr().out
+    assert train_cmd.main(common + ["--ema", "0.5"]) == 0
+    model = load_predictor(tmp_path / "slatepro_C.pt")
+    assert model.train_config.ema_decay == 0.5
