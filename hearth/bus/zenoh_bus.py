@@ -245,10 +245,12 @@ class ZenohBus(BusBase):
     def _close_transport(self) -> None:
         _OPEN.discard(self)
         if os.getpid() == self._pid:  # a forked child must not touch the parent's session
-            self._session.close()
+            # everything is undeclared, so nothing new arrives: let the dispatcher finish what it holds
+            # (a query handler's reply is sent after the handler returns) before the session goes
             self._inbox.put(None)
             if threading.current_thread() is not self._dispatcher:
                 self._dispatcher.join(timeout=5.0)
+            self._session.close()
 
 
 class Router:

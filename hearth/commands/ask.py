@@ -15,9 +15,6 @@ import argparse
 import queue
 import sys
 import threading
-import time
-
-REPLY_LINGER_S = 1.0  # after the last question: the session stays open while its reply goes out
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -101,9 +98,6 @@ def main(argv: list[str]) -> int:
         try:
             while not answerer.done.wait(0.5):
                 pass
-            # `done` is set inside the handler, before the bus sends the reply it returns: closing the
-            # session at once lost the answer to a question typed ahead (the dialogue saw none)
-            time.sleep(REPLY_LINGER_S)
         except KeyboardInterrupt:
             pass
     return 0

@@ -85,6 +85,32 @@ def test_request_reply_and_errors(pair, wait_until):
     assert time.monotonic() - t0 < 3
 
 
+def test_a_reply_being_made_when_the_server_closes_still_goes_out(pair, wait_until):
+    """Closing a bus (a tool done after its last question) waits for the handler it is running and
+    sends that reply, rather than closing the session under it."""
+    import threading
+
+    a, b = pair
+    handling = threading.Event()
+
+    def slow(req: PredictionRequest) -> Prediction:
+        if list(req.windows) == [7]:
+            handling.set()
+            time.sleep(0.3)  # the server closes meanwhile
+        return Prediction(model_id="last", tick=len(req.windows))
+
+    b.serve(keys.predict(HOME), PredictionRequest, slow)
+    assert wait_until(lambda: _answers(a), 5)
+    got = []
+    asker = threading.Thread(target=lambda: got.append(
+        a.request(keys.predict(HOME), PredictionRequest(windows=[7]), Prediction, timeout=5)))
+    asker.start()
+    assert handling.wait(5)
+    b.close()
+    asker.join(10)
+    assert got and got[0].model_id == "last"
+
+
 def _answers(bus) -> bool:
     try:
         bus.request(keys.predict(HOME), PredictionRequest(), Prediction, timeout=0.5)
