@@ -20,6 +20,8 @@ from hearth.eval.protocol import HEADLINE_WINDOW, evaluate, validation_split
 from hearth.eval.tuning import fit_tuned
 from hearth.model.neural import load_predictor
 
+from _markdown import write_block  # benchmarks/ (run as a script)
+
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "homer_plus"
 CHECKPOINTS = ROOT / "hearth" / "model" / "checkpoints"
@@ -74,15 +76,7 @@ def main() -> None:
     print("seconds per household and availability (load or fit + score):",
           {m: round(float(np.mean(s)), 2) for m, s in seconds.items()})
     if args.write:
-        args.write.parent.mkdir(parents=True, exist_ok=True)
-        old = args.write.read_text() if args.write.exists() else ""
-        start, end = "<!-- table -->", "<!-- /table -->"
-        block = f"{start}\n{text}\n{end}"
-        if start in old and end in old:
-            new = old[:old.index(start)] + block + old[old.index(end) + len(end):]
-        else:
-            new = old + ("\n" if old else "") + block + "\n"
-        args.write.write_text(new)
+        write_block(args.write, text)
         print(f"wrote {args.write}")
 
 
