@@ -58,7 +58,8 @@ def train_missing(data: Path, fold_dir: Path, blocks: list[str], households: str
         b, h = job
         out = fold_dir / b
         out.mkdir(parents=True, exist_ok=True)
-        cmd = [sys.executable, "-c", "import sys; from hearth.cli import main; sys.exit(main())", "train", "--data", str(data), "--household", h, "--model", "slatepro",
+        cli = "import sys; from hearth.cli import main; sys.exit(main())"  # `hearth`, with this interpreter
+        cmd = [sys.executable, "-c", cli, "train", "--data", str(data), "--household", h, "--model", "slatepro",
                "--train-days", training_days(b), "--out", str(out), "--quiet"]
         start = time.monotonic()
         with open(out / f"train_{h}.log", "w") as log:
@@ -136,13 +137,14 @@ def main() -> None:
             lo, hi = bootstrap(pooled[("slatepro", h, p)], pooled[(best, h, p)], args.reps, rng)
             cells.append(f"{score[('slatepro', h, p)] - score[(best, h, p)]:+.3f} [{lo:+.3f}, {hi:+.3f}] ({best})")
         lines.append(f"| {p:g} % | " + " | ".join(cells) + " |")
-    lines += ["", "Per block (SLaTe-PRO minus the best baseline at 0 / 100 %):", "",
+    ends = (args.availability[0], args.availability[-1])
+    lines += ["", f"Per block (SLaTe-PRO minus the best baseline at {ends[0]:g} / {ends[1]:g} %):", "",
               "| block | " + " | ".join(args.households) + " |", "|---|" + "---|" * len(args.households)]
     for i, block in enumerate(args.blocks):
         cells = []
         for h in args.households:
             parts = []
-            for p in (args.availability[0], args.availability[-1]):
+            for p in ends:
                 s = {m: float(f1(counts[(m, h, p)][i].sum(axis=0))) for m in models}
                 parts.append(f"{s['slatepro'] - max(s[m] for m in baselines):+.3f}")
             cells.append(" / ".join(parts))

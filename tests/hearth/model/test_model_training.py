@@ -1,11 +1,15 @@
-"""The training loop's weight average and learning-rate schedule (logic only, a tiny network)."""
+"""The training loop's weight average (logic on a tiny network) and `hearth train --ema`."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import torch
 from torch import nn
 
 from hearth.model.training import WeightAverage
+
+DATA = Path(__file__).resolve().parents[3].parent / "shared" / "homer_plus"
 
 
 def test_weight_average_lags_the_weights_by_its_decay():
@@ -36,7 +40,7 @@ def test_hearth_train_keeps_the_weight_average_and_refuses_a_bad_decay(tmp_path,
     from hearth.commands import train as train_cmd
     from hearth.model.neural import load_predictor
 
-    common = ["--data", "/work/shared/homer_plus", "--household", "C", "--train-days", "000-002", "--holdout", "1",
+    common = ["--data", str(DATA), "--household", "C", "--train-days", "000-002", "--holdout", "1",
               "--epochs", "1", "--config", '{"d_latent": 8, "gnn_hidden": 8, "history": 8, "overshoot_starts": 4}',
               "--quiet", "--out", str(tmp_path)]
     assert train_cmd.main(common + ["--ema", "1.5"]) == 2
