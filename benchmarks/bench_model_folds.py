@@ -86,14 +86,20 @@ def bootstrap(a: np.ndarray, b: np.ndarray, reps: int, rng: np.random.Generator)
     return float(np.percentile(diff, 5)), float(np.percentile(diff, 95))
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def fold_parser(doc: str) -> argparse.ArgumentParser:
+    """The options every benchmark over the fold checkpoints takes."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", type=Path, required=True, help="HOMER+ data root (householdX/ folders)")
     ap.add_argument("--fold-dir", type=Path, required=True, help="where the other blocks' checkpoints are (or go)")
     ap.add_argument("--blocks", nargs="+", default=["045-049", "050-054", "055-059", SHIPPED_BLOCK])
     ap.add_argument("--households", default="ABC")
-    ap.add_argument("--baselines", default="lookup,markov")
     ap.add_argument("--availability", type=float, nargs="+", default=[0, 25, 50, 75, 100])
+    return ap
+
+
+def main() -> None:
+    ap = fold_parser(__doc__)
+    ap.add_argument("--baselines", default="lookup,markov")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=1, help="trainings at once (one core each)")
     ap.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")

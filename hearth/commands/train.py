@@ -41,6 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ema", type=float, dest="ema_decay",
                    help="decay per step of a moving average of the weights, validated and kept instead of the last "
                         "step's (default: the training config's)")
+    p.add_argument("--threshold-rule", choices=["best", "half_best"],
+                   help="how the hold-out gives the decision thresholds: 'best', the F1-maximising cut there, or "
+                        "'half_best', half that F1 (less noisy on a few days; default: the training config's)")
     p.add_argument("--out", required=True, type=Path, help="output folder: MODEL_HOUSEHOLD.pt and MODEL_HOUSEHOLD.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -80,7 +83,7 @@ def main(argv: list[str]) -> int:
             return 2
         train_cfg["availability"] = args.availability / 100
     for key, value in (("epochs", args.epochs), ("patience", args.patience), ("max_minutes", args.max_minutes),
-                       ("ema_decay", args.ema_decay)):
+                       ("ema_decay", args.ema_decay), ("threshold_rule", args.threshold_rule)):
         if value is not None:
             train_cfg[key] = value
     try:

@@ -93,13 +93,33 @@ def best_threshold(prob: np.ndarray, correct: np.ndarray, n_true: int) -> tuple[
     return float((p[i] + nxt) / 2), float(f1[i])
 
 
-def tune_thresholds(rels: list[Relocations], truths: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Per-window thresholds maximising F1 over the given days; returns (thresholds (W,), F1 (W,))."""
+THRESHOLD_RULES = ("best", "half_best")
+
+
+def decision_threshold(prob: np.ndarray, correct: np.ndarray, n_true: int, rule: str = "best") -> tuple[float, float]:
+    """(threshold, F1 there) by `rule`: "best", the cut maximising F1 on these predictions; or
+    "half_best", half that best F1 — for calibrated probabilities the F1-optimal cut is half the
+    optimal F1 (Lipton, Elkan, Narayanaswamy 2014), and on six hold-out days this is far less noisy
+    than the arg max, which lands wherever the last few predictions fall
+    (docs/results/models_validation.md)."""
+    th, f = best_threshold(prob, correct, n_true)
+    if rule == "best":
+        return th, f
+    if rule != "half_best":
+        raise ValueError(f"unknown threshold rule {rule!r}; known: {', '.join(THRESHOLD_RULES)}")
+    th = f / 2
+    kept = prob >= th
+    return th, float(2 * (correct & kept).sum() / (kept.sum() + n_true)) if n_true else 0.0
+
+
+def tune_thresholds(rels: list[Relocations], truths: list[np.ndarray], rule: str = "best") -> tuple[np.ndarray, np.ndarray]:
+    """Per-window thresholds by `rule` (decision_threshold) over the given days; returns
+    (thresholds (W,), F1 (W,))."""
     th, f = np.zeros(WINDOWS), np.zeros(WINDOWS)
     for w in range(WINDOWS):
         prob = np.concatenate([r.prob[:, w].ravel() for r in rels])
         ok = np.concatenate([(r.dest[:, w] == t[:, w]).ravel() & (t[:, w] != NO_MOVE).ravel()
                              for r, t in zip(rels, truths)])
         n_true = int(sum((t[:, w] != NO_MOVE).sum() for t in truths))
-        th[w], f[w] = best_threshold(prob, ok, n_true)
+        th[w], f[w] = decision_threshold(prob, ok, n_true, rule)
     return th, f

@@ -78,7 +78,8 @@ class NeuralPredictor(Predictor):
         the same step that ends `fit`."""
         val = ValidationSet(household, self.vocab, self.prior, holdout_days, self.train_config.threshold_availability,
                             self.train_config.seed)
-        out = choose_blend(self.net, val, household.activity_index.get("idle", 0), blend_grid(self.net))
+        out = choose_blend(self.net, val, household.activity_index.get("idle", 0), blend_grid(self.net),
+                           self.train_config.threshold_rule)
         self.net.eval()
         self.thresholds, self.blend = np.asarray(out["thresholds"], dtype=np.float64), float(out["blend"])
         self.summary.update(best_val_f1=out["val_f1"], blend_trials=out["blend_trials"])

@@ -19,7 +19,7 @@ from torch import nn
 from hearth.data import Day, Household
 from hearth.model.base import WINDOWS
 from hearth.model.features import CountPrior, DayTensors, Vocabulary, encode_day, mask_labels
-from hearth.model.inference import first_move_relocations, next_activity, relocations, tune_thresholds
+from hearth.model.inference import THRESHOLD_RULES, first_move_relocations, next_activity, relocations, tune_thresholds
 
 log = logging.getLogger(__name__)
 
@@ -37,6 +37,7 @@ class TrainConfig:
     availability: float | None = None  # fixed label availability, or None: drawn per day per epoch
     val_availability: tuple = (0.0, 1.0)  # early stopping: the mean hold-out F1 over these
     threshold_availability: tuple = AVAILABILITY_LEVELS  # decision thresholds and blend: hold-out pooled over these
+    threshold_rule: str = "half_best"  # how the pooled hold-out gives each window's threshold (inference.decision_threshold)
     grad_clip: float = 1.0
     ema_decay: float = 0.99  # > 0: validate and keep a moving average of the weights (per step; 0: the last step's)
     threads: int = 1  # on 2 shared cores one thread was 3x faster than two (no spinning workers)
@@ -45,6 +46,8 @@ class TrainConfig:
     def __post_init__(self):
         if not 0.0 <= self.ema_decay < 1.0:
             raise ValueError(f"ema_decay must be in [0, 1), got {self.ema_decay}")
+        if self.threshold_rule not in THRESHOLD_RULES:
+            raise ValueError(f"threshold_rule must be one of {THRESHOLD_RULES}, got {self.threshold_rule!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -111,9 +114,9 @@ class ValidationSet:
         net.train()
         return out
 
-    def score(self, net: nn.Module, idle: int, blend: float = 0.0) -> tuple[float, dict, np.ndarray]:
+    def score(self, net: nn.Module, idle: int, blend: float = 0.0, rule: str = "best") -> tuple[float, dict, np.ndarray]:
         """(mean headline F1 over levels at thresholds tuned on these days, {level: F1}, thresholds
-        tuned on all levels pooled)."""
+        from all levels pooled by `rule`)."""
         preds = self.predictions(net, idle, blend)
         truths = [self.truth[d.name] for d in self.days]
         per = {}
@@ -121,7 +124,7 @@ class ValidationSet:
             _, f = tune_thresholds(rels, truths)
             per[p] = float(f[HEADLINE_WINDOW - 1])
         pooled = [r for p in self.levels for r in preds[p]]
-        th, _ = tune_thresholds(pooled, truths * len(self.levels))
+        th, _ = tune_thresholds(pooled, truths * len(self.levels), rule)
         return float(np.mean(list(per.values()))), per, th
 
 
@@ -131,11 +134,11 @@ def blend_grid(net: nn.Module) -> tuple:
     return BLEND_GRID if getattr(net.cfg, "use_prior", False) else (0.0,)
 
 
-def choose_blend(net: nn.Module, val: ValidationSet, idle: int, grid=BLEND_GRID) -> dict:
-    """The prior blend weight with the best hold-out F1, and its thresholds."""
+def choose_blend(net: nn.Module, val: ValidationSet, idle: int, grid=BLEND_GRID, rule: str = "best") -> dict:
+    """The prior blend weight with the best hold-out F1, and its thresholds (by `rule`)."""
     trials = []
     for b in grid:
-        f1, per, th = val.score(net, idle, b)
+        f1, per, th = val.score(net, idle, b, rule)
         trials.append({"blend": b, "val_f1": f1, "val_f1_by_availability": per, "thresholds": th})
     best = max(trials, key=lambda t: t["val_f1"])
     return {"blend": best["blend"], "thresholds": best["thresholds"], "val_f1": best["val_f1"],
@@ -208,7 +211,7 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
     net.load_state_dict(best["state"])
     if tuple(cfg.threshold_availability) != tuple(cfg.val_availability):
         val = ValidationSet(household, vocab, prior, val_days, cfg.threshold_availability, cfg.seed)
-    blend = choose_blend(net, val, idle, blend_grid(net))
+    blend = choose_blend(net, val, idle, blend_grid(net), cfg.threshold_rule)
     return {"history": history, "best_epoch": best["epoch"], "best_val_f1": blend["val_f1"],
             "network_val_f1": best["f1"], "thresholds": blend["thresholds"], "blend": blend["blend"],
             "blend_trials": blend["blend_trials"], "seconds": time.monotonic() - start,

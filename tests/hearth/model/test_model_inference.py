@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
-from hearth.model.inference import best_threshold, first_move_relocations, relocations
+from hearth.model.inference import best_threshold, decision_threshold, first_move_relocations, relocations
 
 
 def test_move_taken_at_the_least_likely_to_stay_step():
@@ -34,3 +35,16 @@ def test_best_threshold_maximises_f1():
     kept = prob >= t
     assert f == max(2 * correct[:i].sum() / (i + 4) for i in range(1, 6))
     assert abs(2 * (correct & kept).sum() / (kept.sum() + 4) - f) < 1e-12
+
+
+def test_half_best_rule_cuts_at_half_the_best_f1():
+    prob = np.array([0.9, 0.8, 0.7, 0.6, 0.3, 0.1])
+    correct = np.array([1, 1, 0, 1, 1, 0], bool)
+    _, best = best_threshold(prob, correct, n_true=5)
+    t, f = decision_threshold(prob, correct, n_true=5, rule="half_best")
+    assert t == best / 2
+    kept = prob >= t
+    assert f == 2 * (correct & kept).sum() / (kept.sum() + 5)
+    assert decision_threshold(prob, correct, 5, "best") == best_threshold(prob, correct, 5)
+    with pytest.raises(ValueError, match="unknown threshold rule"):
+        decision_threshold(prob, correct, 5, "median")
