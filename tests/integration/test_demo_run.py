@@ -24,6 +24,10 @@ import pytest
 from hearth.recording import Recording
 
 KILLS = ["activity@08:00", "predictor@11:00", "executor@14:00", "recorder@17:00"]
+# An outage shorter than this may legitimately see no prediction: the predictor waits up to
+# label_wait_s (0.25 s) for each tick's label before predicting without it, and a tick comes every
+# few tenths of a second at full speed (typical outages: 1-2 s)
+MIN_OUTAGE_S = 1.0
 
 
 def _children_of(pid: int) -> list[int]:
@@ -86,6 +90,8 @@ def test_killed_services_rejoin_while_the_others_carry_on(demo):
         assert o["others_meanwhile"].get("sim", 0) > 0, f"the simulated home stopped while {name} was down: {o}"
     survivors = {"activity", "predictor", "executor"}
     for name in ("activity", "predictor"):  # killed early: the others must have kept publishing meanwhile
+        if outages[name]["output_again_after_s"] < MIN_OUTAGE_S:
+            continue  # back too soon for the others to have had a tick to publish (seen once under load: 0.37 s)
         for other in survivors - {name}:
             if other == "executor":
                 continue  # the executor publishes only when there is work: not necessarily in every outage
