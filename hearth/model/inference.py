@@ -102,11 +102,11 @@ def decision_threshold(prob: np.ndarray, correct: np.ndarray, n_true: int, rule:
     optimal F1 (Lipton, Elkan, Narayanaswamy 2014), and on six hold-out days this is far less noisy
     than the arg max, which lands wherever the last few predictions fall
     (docs/results/models_validation.md)."""
-    th, f = best_threshold(prob, correct, n_true)
-    if rule == "best":
-        return th, f
-    if rule != "half_best":
+    if rule not in THRESHOLD_RULES:
         raise ValueError(f"unknown threshold rule {rule!r}; known: {', '.join(THRESHOLD_RULES)}")
+    th, f = best_threshold(prob, correct, n_true)
+    if rule == "best" or f <= 0:  # nothing right (or nothing to find): F*/2 = 0 would predict every move
+        return th, f
     th = f / 2
     kept = prob >= th
     return th, float(2 * (correct & kept).sum() / (kept.sum() + n_true)) if n_true else 0.0

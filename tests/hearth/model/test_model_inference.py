@@ -48,3 +48,11 @@ def test_half_best_rule_cuts_at_half_the_best_f1():
     assert decision_threshold(prob, correct, 5, "best") == best_threshold(prob, correct, 5)
     with pytest.raises(ValueError, match="unknown threshold rule"):
         decision_threshold(prob, correct, 5, "median")
+
+
+def test_half_best_rule_predicts_nothing_where_the_hold_out_has_nothing_right():
+    prob = np.array([0.9, 0.4])
+    assert decision_threshold(prob, np.zeros(2, bool), 3, "half_best") == best_threshold(prob, np.zeros(2, bool), 3)
+    assert decision_threshold(prob, np.zeros(2, bool), 0, "half_best")[1] == 0.0
+    t, _ = decision_threshold(prob, np.zeros(2, bool), 3, "half_best")
+    assert t > 0.9  # no move is predicted
