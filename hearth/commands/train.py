@@ -33,6 +33,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--epochs", type=int, help="maximum epochs (default: the training config's)")
     p.add_argument("--patience", type=int, help="epochs without a better hold-out F1 before stopping")
     p.add_argument("--seed", type=int, default=0, help="seed of initialisation, masks and order (default 0)")
+    p.add_argument("--seeds", type=int, default=1, metavar="N",
+                   help="train N seeds (--seed, --seed + 1, …), each in its own process, and keep the one with the "
+                        "best hold-out F1 (default 1)")
+    p.add_argument("--jobs", type=int, help="with --seeds: trainings at once, one core each (default: N, at most "
+                   "the number of cores)")
     p.add_argument("--train-days", default="000-059", help="training days (default 000-059)")
     p.add_argument("--holdout", type=int, default=6, help="last N training days held out for early stopping (default 6)")
     p.add_argument("--config", help="JSON object of model options, e.g. '{\"d_latent\": 16}'")
@@ -76,6 +81,11 @@ def main(argv: list[str]) -> int:
     except (DataError, ValueError) as e:
         console.print(f"[red]hearth train: {e}[/]")
         return 2
+    if args.seeds < 1 or (args.jobs is not None and args.jobs < 1):
+        console.print("[red]hearth train: --seeds and --jobs must be at least 1[/]")
+        return 2
+    if args.seeds > 1:
+        return train_seeds(argv, args, console)
     train_cfg = {"seed": args.seed, "threads": args.threads}
     if args.availability is not None:
         if not 0 <= args.availability <= 100:
@@ -110,6 +120,65 @@ def main(argv: list[str]) -> int:
     console.print(f"best epoch {summary['best_epoch']}, hold-out F1@30min {summary['holdout_f1']:.3f} "
                   f"(network alone {summary['network_holdout_f1']:.3f}, prior blend {model.blend:g}), "
                   f"{seconds:.0f} s; wrote {path} ({path.stat().st_size / 1024:.0f} KiB) and {stem}.json")
+    return 0
+
+
+def train_seeds(argv: list[str], args, console) -> int:
+    """Train seeds --seed … --seed + N - 1 in child processes (`hearth train` each, one core each) and
+    keep the checkpoint with the best hold-out F1; the others' figures go into its summary.
+
+    Seeds of one procedure differ by up to 0.02 F1 on five scored days; the hold-out ranks them
+    better than chance (docs/results/models_validation.md), and the second core is otherwise idle."""
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+    from concurrent.futures import ThreadPoolExecutor
+
+    import torch
+
+    seeds = list(range(args.seed, args.seed + args.seeds))
+    jobs = args.jobs or min(len(seeds), os.cpu_count() or 1)
+    stem = f"{args.model}_{args.household}"
+    work = Path(tempfile.mkdtemp(prefix="hearth_seeds_", dir=args.out if args.out.is_dir() else None))
+    console.print(f"training {len(seeds)} seeds ({', '.join(map(str, seeds))}), {jobs} at a time; logs in {work}")
+    start = time.perf_counter()
+
+    def run(seed: int) -> dict:
+        out = work / f"seed_{seed}"
+        out.mkdir(parents=True)
+        cmd = [sys.executable, "-m", "hearth.cli", "train", *argv, "--seed", str(seed), "--seeds", "1",
+               "--out", str(out), "--quiet"]  # later options win
+        with open(out / "train.log", "w") as log:
+            rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+        if rc != 0:
+            raise RuntimeError(f"seed {seed} failed (exit {rc}); see {out / 'train.log'}")
+        summary = json.loads((out / f"{stem}.json").read_text())
+        console.print(f"seed {seed}: hold-out F1@30min {summary['holdout_f1']:.4f} (best epoch "
+                      f"{summary['best_epoch']}, {summary['seconds']:.0f} s)")
+        return {"seed": seed, "holdout_f1": summary["holdout_f1"], "best_epoch": summary["best_epoch"],
+                "seconds": summary["seconds"], "peak_rss_mb": summary["peak_rss_mb"], "dir": out}
+
+    try:
+        with ThreadPoolExecutor(jobs) as pool:
+            trials = list(pool.map(run, seeds))
+    except RuntimeError as e:
+        console.print(f"[red]hearth train: {e}[/]")
+        return 1
+    best = max(trials, key=lambda t: (t["holdout_f1"], -t["seed"]))  # ties: the lower seed
+    record = [{k: v for k, v in t.items() if k != "dir"} for t in trials]
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / f"{stem}.pt"
+    payload = torch.load(best["dir"] / f"{stem}.pt", map_location="cpu", weights_only=True)
+    payload["summary"]["seed_trials"] = record
+    torch.save(payload, path)
+    summary = json.loads((best["dir"] / f"{stem}.json").read_text())
+    summary.update(seed_trials=record, chosen_seed=best["seed"], seconds=round(time.perf_counter() - start, 1),
+                   peak_rss_mb_all_jobs=round(sum(sorted(t["peak_rss_mb"] for t in trials)[-jobs:])))  # at once, at most
+    (args.out / f"{stem}.json").write_text(json.dumps(summary, indent=1))
+    shutil.rmtree(work)
+    console.print(f"kept seed {best['seed']} (hold-out F1@30min {best['holdout_f1']:.4f}), "
+                  f"{summary['seconds']:.0f} s in all; wrote {path} and {stem}.json")
     return 0
 
 

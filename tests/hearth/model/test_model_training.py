@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import torch
@@ -48,3 +49,22 @@ def test_hearth_train_keeps_the_weight_average_and_refuses_a_bad_decay(tmp_path,
     assert train_cmd.main(common + ["--ema", "0.5"]) == 0
     model = load_predictor(tmp_path / "slatepro_C.pt")
     assert model.train_config.ema_decay == 0.5
+
+
+def test_hearth_train_with_seeds_keeps_the_best_holdout_seed(tmp_path):
+    from hearth.commands import train as train_cmd
+    from hearth.model.neural import load_predictor
+
+    args = ["--data", str(DATA), "--household", "C", "--train-days", "000-003", "--holdout", "1",
+            "--epochs", "1", "--config", '{"d_latent": 8, "gnn_hidden": 8, "history": 8, "overshoot_starts": 4}',
+            "--quiet", "--out", str(tmp_path), "--seed", "3", "--seeds", "2"]
+    assert train_cmd.main(args) == 0
+    model = load_predictor(tmp_path / "slatepro_C.pt")
+    trials = model.summary["seed_trials"]
+    assert [t["seed"] for t in trials] == [3, 4]
+    best = max(trials, key=lambda t: (t["holdout_f1"], -t["seed"]))
+    assert model.train_config.seed == best["seed"]
+    summary = json.loads((tmp_path / "slatepro_C.json").read_text())
+    assert summary["chosen_seed"] == best["seed"] and len(summary["seed_trials"]) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["slatepro_C.json", "slatepro_C.pt"]  # work folder gone
+    assert train_cmd.main(args[:-2] + ["--seeds", "0"]) == 2
