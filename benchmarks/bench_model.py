@@ -41,6 +41,8 @@ def train_child(model: str, household: str, data: Path, out: Path) -> tuple[floa
                     "--model", model, "--out", str(out), "--quiet"], check=True)
     wall = time.perf_counter() - start
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    summary = json.loads((out / f"{model}_{household}.json").read_text())
+    peak = summary.get("peak_rss_mb_all_jobs", peak)  # seeds trained side by side: their peaks summed
     return wall, peak, out / f"{model}_{household}.pt"
 
 

@@ -10,9 +10,9 @@ availability; the margin of SLaTe-PRO over the best baseline comes with a bootst
 the scored days (days resampled with replacement).
 
 The block 060–064 uses the shipped checkpoints; the others are trained into --fold-dir when missing
-(6–8 min each on one core; --jobs 2 runs two at once):
+(`hearth train`'s defaults: two seeds side by side, one per core, 8–12 min each):
 
-  .venv/bin/python benchmarks/bench_model_folds.py --data ../shared/homer_plus --fold-dir runs/folds --jobs 2 \\
+  .venv/bin/python benchmarks/bench_model_folds.py --data ../shared/homer_plus --fold-dir runs/folds \\
       --write docs/results/models_folds.md
 """
 
@@ -101,7 +101,8 @@ def main() -> None:
     ap = fold_parser(__doc__)
     ap.add_argument("--baselines", default="lookup,markov")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--jobs", type=int, default=1, help="trainings at once (one core each)")
+    ap.add_argument("--jobs", type=int, default=1, help="trainings at once (default 1: each "
+                    "trains two seeds side by side, one per core)")
     ap.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
     ap.add_argument("--write", type=Path, help="markdown file for the tables")
     args = ap.parse_args()

@@ -4,7 +4,8 @@ Trains on the training days (default 000–059) minus a hold-out of their last d
 alone serves early stopping and the per-window decision thresholds; the protocol's validation days
 (060–064) are never read. Activity labels are masked per day and epoch at a random availability
 (0/25/50/75/100 %), so one model serves any availability, unless --availability fixes it.
-Seeded and repeatable. The checkpoint is self-describing (config, vocabulary, schema version,
+Two seeds are trained side by side, one per core, and the one with the better hold-out F1 is kept
+(--seeds). Seeded and repeatable. The checkpoint is self-describing (config, vocabulary, schema version,
 thresholds, count priors) and loads without a bus or a data folder:
 
     hearth eval --train DATA --test DATA --model slatepro --checkpoint OUT/slatepro_{household}.pt
@@ -33,9 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--epochs", type=int, help="maximum epochs (default: the training config's)")
     p.add_argument("--patience", type=int, help="epochs without a better hold-out F1 before stopping")
     p.add_argument("--seed", type=int, default=0, help="seed of initialisation, masks and order (default 0)")
-    p.add_argument("--seeds", type=int, default=1, metavar="N",
+    p.add_argument("--seeds", type=int, default=2, metavar="N",
                    help="train N seeds (--seed, --seed + 1, …), each in its own process, and keep the one with the "
-                        "best hold-out F1 (default 1)")
+                        "best hold-out F1 (default 2: one per core of a 2-core machine; 1 trains --seed alone)")
     p.add_argument("--jobs", type=int, help="with --seeds: trainings at once, one core each (default: N, at most "
                    "the number of cores)")
     p.add_argument("--train-days", default="000-059", help="training days (default 000-059)")
@@ -59,8 +60,6 @@ def main(argv: list[str]) -> int:
     from rich.console import Console
 
     from hearth.data import DataError, household_folders, load_days, load_household
-    from hearth.eval.protocol import parse_day_range, select_days
-    from hearth.model.base import build
 
     console = Console()
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -70,6 +69,18 @@ def main(argv: list[str]) -> int:
         folders = household_folders(args.data)
         if args.household not in folders:
             raise DataError(str(args.data), "household", f"{args.household!r} not found (have {sorted(folders)})")
+    except DataError as e:
+        console.print(f"[red]hearth train: {e}[/]")
+        return 2
+    if args.seeds < 1 or (args.jobs is not None and args.jobs < 1):
+        console.print("[red]hearth train: --seeds and --jobs must be at least 1[/]")
+        return 2
+    if args.seeds > 1:  # each child checks the rest; this process stays small (no torch, no days) meanwhile
+        return train_seeds(argv, args, console)
+    from hearth.eval.protocol import parse_day_range, select_days
+    from hearth.model.base import build
+
+    try:
         household = load_household(folders[args.household])
         names = parse_day_range(args.train_days)
         days = select_days(load_days(folders[args.household], household, names), names, str(folders[args.household]))
@@ -81,11 +92,6 @@ def main(argv: list[str]) -> int:
     except (DataError, ValueError) as e:
         console.print(f"[red]hearth train: {e}[/]")
         return 2
-    if args.seeds < 1 or (args.jobs is not None and args.jobs < 1):
-        console.print("[red]hearth train: --seeds and --jobs must be at least 1[/]")
-        return 2
-    if args.seeds > 1:
-        return train_seeds(argv, args, console)
     train_cfg = {"seed": args.seed, "threads": args.threads}
     if args.availability is not None:
         if not 0 <= args.availability <= 100:
@@ -123,24 +129,30 @@ def main(argv: list[str]) -> int:
     return 0
 
 
+class SeedFailed(Exception):
+    def __init__(self, seed: int, rc: int, log: Path):
+        super().__init__(f"seed {seed} exited {rc}")
+        self.seed, self.rc, self.log = seed, rc, log
+
+
 def train_seeds(argv: list[str], args, console) -> int:
     """Train seeds --seed … --seed + N - 1 in child processes (`hearth train` each, one core each) and
     keep the checkpoint with the best hold-out F1; the others' figures go into its summary.
 
-    Seeds of one procedure differ by up to 0.02 F1 on five scored days; the hold-out ranks them
-    better than chance (docs/results/models_validation.md), and the second core is otherwise idle."""
+    Seeds of one procedure differ by up to 0.02 F1 on five scored days; keeping the better of two by
+    hold-out F1 gained +0.002 macro over 20 scored days (docs/results/models_validation.md), and on
+    a 2-core machine the second core is otherwise idle while one trains."""
     import os
     import shutil
     import subprocess
     import tempfile
     from concurrent.futures import ThreadPoolExecutor
 
-    import torch
-
     seeds = list(range(args.seed, args.seed + args.seeds))
     jobs = args.jobs or min(len(seeds), os.cpu_count() or 1)
     stem = f"{args.model}_{args.household}"
-    work = Path(tempfile.mkdtemp(prefix="hearth_seeds_", dir=args.out if args.out.is_dir() else None))
+    args.out.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix="hearth_seeds_", dir=args.out))  # kept when a seed fails: its log
     console.print(f"training {len(seeds)} seeds ({', '.join(map(str, seeds))}), {jobs} at a time; logs in {work}")
     start = time.perf_counter()
 
@@ -152,7 +164,7 @@ def train_seeds(argv: list[str], args, console) -> int:
         with open(out / "train.log", "w") as log:
             rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
         if rc != 0:
-            raise RuntimeError(f"seed {seed} failed (exit {rc}); see {out / 'train.log'}")
+            raise SeedFailed(seed, rc, out / "train.log")
         summary = json.loads((out / f"{stem}.json").read_text())
         console.print(f"seed {seed}: hold-out F1@30min {summary['holdout_f1']:.4f} (best epoch "
                       f"{summary['best_epoch']}, {summary['seconds']:.0f} s)")
@@ -162,12 +174,15 @@ def train_seeds(argv: list[str], args, console) -> int:
     try:
         with ThreadPoolExecutor(jobs) as pool:
             trials = list(pool.map(run, seeds))
-    except RuntimeError as e:
-        console.print(f"[red]hearth train: {e}[/]")
-        return 1
+    except SeedFailed as e:
+        tail = e.log.read_text().strip().splitlines()[-5:]
+        console.print(f"[red]hearth train: seed {e.seed} failed (exit {e.rc}; log {e.log}):[/]")
+        console.print("\n".join(tail), markup=False, highlight=False)
+        return e.rc
     best = max(trials, key=lambda t: (t["holdout_f1"], -t["seed"]))  # ties: the lower seed
     record = [{k: v for k, v in t.items() if k != "dir"} for t in trials]
-    args.out.mkdir(parents=True, exist_ok=True)
+    import torch  # only now: while the seeds train, this process holds neither torch nor the days
+
     path = args.out / f"{stem}.pt"
     payload = torch.load(best["dir"] / f"{stem}.pt", map_location="cpu", weights_only=True)
     payload["summary"]["seed_trials"] = record
