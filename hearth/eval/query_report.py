@@ -36,7 +36,8 @@ def add_arguments(p) -> None:
                    "the content hash of the model (weights, thresholds), configuration, day and code, so a "
                    "changed checkpoint never reuses stale results")
     g.add_argument("--tune-days", help="days (of --train) on which the threshold is chosen; default: the "
-                   "model's own hold-out days (the last 3 of them), or the last 3 training days")
+                   "model's own hold-out days (all of them: three held the query rate less well), or the last 6 "
+                   "training days")
 
 
 def _tune_names(model, train_names: list[str], given: str | None) -> list[str]:
@@ -45,7 +46,7 @@ def _tune_names(model, train_names: list[str], given: str | None) -> list[str]:
     if given:
         return parse_day_range(given)
     held = list(getattr(model, "summary", {}).get("val_days", []) or [])
-    return (held or train_names)[-3:]
+    return held or train_names[-6:]
 
 
 def _f1s(ev: QueryEval, group: np.ndarray, mode: str | None, th: float, budget) -> dict:
