@@ -1,9 +1,8 @@
 """`hearth eval … --queries`: the interactive-mode report (table, JSON, export, F1-vs-query-rate plot).
 
 The asking threshold is chosen on tuning days that are never scored: by default the model's own
-hold-out days (the last 3 of a checkpoint's early-stopping days, 057–059) or else the last 3 training
-days;
-the highest-F1 threshold whose query rate there stays within --max-query-rate. The scored days are
+hold-out days (a checkpoint's six early-stopping days, 054–059; three held the query rate less
+well) or else the last 6 training days; the highest-F1 threshold whose query rate there stays within --max-query-rate. The scored days are
 then evaluated once at that threshold (and at every threshold of the grid, for the plot only).
 """
 
