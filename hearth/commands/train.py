@@ -181,12 +181,9 @@ def train_seeds(argv: list[str], args, console) -> int:
         return e.rc
     best = max(trials, key=lambda t: (t["holdout_f1"], -t["seed"]))  # ties: the lower seed
     record = [{k: v for k, v in t.items() if k != "dir"} for t in trials]
-    import torch  # only now: while the seeds train, this process holds neither torch nor the days
+    from hearth.model import checkpoint  # only now: while the seeds train, this process holds no torch
 
-    path = args.out / f"{stem}.pt"
-    payload = torch.load(best["dir"] / f"{stem}.pt", map_location="cpu", weights_only=True)
-    payload["summary"]["seed_trials"] = record
-    torch.save(payload, path)
+    path = checkpoint.copy_with_summary(best["dir"] / f"{stem}.pt", args.out / f"{stem}.pt", seed_trials=record)
     summary = json.loads((best["dir"] / f"{stem}.json").read_text())
     summary.update(seed_trials=record, chosen_seed=best["seed"], seconds=round(time.perf_counter() - start, 1),
                    peak_rss_mb_all_jobs=round(sum(sorted(t["peak_rss_mb"] for t in trials)[-jobs:])))  # at once, at most

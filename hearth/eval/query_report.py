@@ -2,8 +2,9 @@
 
 The asking threshold is chosen on tuning days that are never scored: by default the model's own
 hold-out days (a checkpoint's six early-stopping days, 054–059; three held the query rate less
-well) or else the last 6 training days; the highest-F1 threshold whose query rate there stays within --max-query-rate. The scored days are
-then evaluated once at that threshold (and at every threshold of the grid, for the plot only).
+well) or else the last 6 training days; the highest-F1 threshold whose query rate there stays
+within --max-query-rate. The scored days are then evaluated once at that threshold (and at every
+threshold of the grid, for the plot only).
 """
 
 from __future__ import annotations

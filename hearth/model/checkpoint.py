@@ -59,3 +59,11 @@ def load(path: str | Path) -> dict:
     prior["time"], prior["act"] = _dense(prior["time"]), _dense(prior["act"])
     d["prior"] = prior
     return d
+
+
+def copy_with_summary(src: str | Path, dest: str | Path, **entries) -> Path:
+    """Write checkpoint `src` to `dest` with `entries` added to its training summary (e.g. the other
+    seeds `hearth train --seeds` tried)."""
+    d = load(src)
+    d["summary"] = {**d.get("summary", {}), **entries}
+    return save(dest, d)
