@@ -152,7 +152,7 @@ def train_seeds(argv: list[str], args, console) -> int:
     jobs = args.jobs or min(len(seeds), os.cpu_count() or 1)
     stem = f"{args.model}_{args.household}"
     args.out.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix="hearth_seeds_", dir=args.out))  # kept when a seed fails: its log
+    work = Path(tempfile.mkdtemp(prefix="hearth_seeds_", dir=args.out))  # kept when a seed crashes: its log
     console.print(f"training {len(seeds)} seeds ({', '.join(map(str, seeds))}), {jobs} at a time; logs in {work}")
     start = time.perf_counter()
 
@@ -176,6 +176,10 @@ def train_seeds(argv: list[str], args, console) -> int:
             trials = list(pool.map(run, seeds))
     except SeedFailed as e:
         tail = e.log.read_text().strip().splitlines()[-5:]
+        if e.rc == 2:  # bad input: the child's message says it all; nothing worth keeping
+            shutil.rmtree(work)
+            console.print("\n".join(tail), markup=False, highlight=False)
+            return 2
         console.print(f"[red]hearth train: seed {e.seed} failed (exit {e.rc}; log {e.log}):[/]")
         console.print("\n".join(tail), markup=False, highlight=False)
         return e.rc

@@ -68,3 +68,5 @@ def test_hearth_train_with_seeds_keeps_the_best_holdout_seed(tmp_path):
     assert summary["chosen_seed"] == best["seed"] and len(summary["seed_trials"]) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["slatepro_C.json", "slatepro_C.pt"]  # work folder gone
     assert train_cmd.main(args[:-2] + ["--seeds", "0"]) == 2
+    assert train_cmd.main(args + ["--holdout", "9"]) == 2  # bad input, caught in each seed's child
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["slatepro_C.json", "slatepro_C.pt"]  # no logs left
