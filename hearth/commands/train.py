@@ -33,6 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fixed label availability in %% during training (default: drawn per day and epoch)")
     p.add_argument("--epochs", type=int, help="maximum epochs (default: the training config's)")
     p.add_argument("--patience", type=int, help="epochs without a better hold-out F1 before stopping")
+    p.add_argument("--validate-from", type=int, metavar="E",
+                   help="first epoch scored on the hold-out for early stopping (the last is always scored; default: "
+                        "the training config's, 10: hold-out F1 rose through the first ten epochs in every run)")
     p.add_argument("--seed", type=int, default=0, help="seed of initialisation, masks and order (default 0)")
     p.add_argument("--seeds", type=int, default=2, metavar="N",
                    help="train N seeds (--seed, --seed + 1, …), each in its own process, and keep the one with the "
@@ -98,7 +101,8 @@ def main(argv: list[str]) -> int:
             console.print(f"[red]hearth train: --availability must be in 0…100, got {args.availability}[/]")
             return 2
         train_cfg["availability"] = args.availability / 100
-    for key, value in (("epochs", args.epochs), ("patience", args.patience), ("max_minutes", args.max_minutes),
+    for key, value in (("epochs", args.epochs), ("patience", args.patience), ("validate_from", args.validate_from),
+                       ("max_minutes", args.max_minutes),
                        ("ema_decay", args.ema_decay), ("threshold_rule", args.threshold_rule)):
         if value is not None:
             train_cfg[key] = value

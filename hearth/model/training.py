@@ -33,6 +33,9 @@ class TrainConfig:
     lr: float = 2e-3
     weight_decay: float = 0.0
     patience: int = 6  # epochs without a better validation F1 before stopping
+    validate_from: int = 10  # the first epoch scored on the hold-out (and the last is always): in every
+    # run so far hold-out F1 rose through the first ten epochs (best epochs 15-29), so scoring them
+    # only cost time (~6 CPU-s an epoch)
     seed: int = 0
     availability: float | None = None  # fixed label availability, or None: drawn per day per epoch
     val_availability: tuple = (0.0, 1.0)  # early stopping: the mean hold-out F1 over these
@@ -44,6 +47,8 @@ class TrainConfig:
     max_minutes: float | None = None  # optional wall-clock budget (makes a run depend on machine load)
 
     def __post_init__(self):
+        if self.validate_from < 0:
+            raise ValueError(f"validate_from must be at least 0, got {self.validate_from}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise ValueError(f"ema_decay must be in [0, 1), got {self.ema_decay}")
         if self.threshold_rule not in THRESHOLD_RULES:
@@ -76,13 +81,14 @@ def prior_probabilities(dt: DayTensors, refs: torch.Tensor, kind: int) -> torch.
 
 
 def predict_tensors(net: nn.Module, vocab: Vocabulary, dt: DayTensors, refs: np.ndarray, idle: int,
-                    blend: float = 0.0, cache=None):
+                    blend: float = 0.0, cache=None, out: dict | None = None):
     """Relocations (and next activity, where the network models labels) at every reference.
 
     `blend` > 0 mixes the network's distribution with the count priors' (an ensemble with a lookup
-    table; the weight is chosen on the hold-out days)."""
+    table; the weight is chosen on the hold-out days). `out`: the network's `predict` for these
+    references, when it was already run (several blends of one network)."""
     refs_t = torch.as_tensor(refs, dtype=torch.long)
-    out = net.predict(dt, refs_t, cache)
+    out = net.predict(dt, refs_t, cache) if out is None else out
     nxt = next_activity(out["act"], dt.act[refs_t - 1], idle) if "act" in out else None
     first = net.cfg.relocation == "first_move"
     q = out["first" if first else "marg"]
@@ -107,17 +113,29 @@ class ValidationSet:
             self.encoded[p] = [encode_day(vocab, prior, d, mask_labels(d.activity, p, rng)) for d in days]
         self.days = days
 
-    def predictions(self, net: nn.Module, idle: int, blend: float = 0.0) -> dict:
+    def network_outputs(self, net: nn.Module) -> dict:
+        """{level: [the network's `predict` of each day]}: what every blend of it shares."""
         net.eval()
-        out = {p: [predict_tensors(net, self.vocab, dt, self.refs[dt.name], idle, blend)
-                   for dt in self.encoded[p]] for p in self.levels}
+        with torch.no_grad():
+            out = {p: [_kept(net.predict(dt, torch.as_tensor(self.refs[dt.name], dtype=torch.long)), net)
+                       for dt in self.encoded[p]] for p in self.levels}
         net.train()
         return out
 
-    def score(self, net: nn.Module, idle: int, blend: float = 0.0, rule: str = "best") -> tuple[float, dict, np.ndarray]:
+    def predictions(self, net: nn.Module, idle: int, blend: float = 0.0, outputs: dict | None = None) -> dict:
+        """{level: [Relocations of each day]}; `outputs` from `network_outputs` spare the network."""
+        net.eval()
+        out = {p: [predict_tensors(net, self.vocab, dt, self.refs[dt.name], idle, blend,
+                                   out=outputs[p][i] if outputs is not None else None)
+                   for i, dt in enumerate(self.encoded[p])] for p in self.levels}
+        net.train()
+        return out
+
+    def score(self, net: nn.Module, idle: int, blend: float = 0.0, rule: str = "best",
+              outputs: dict | None = None) -> tuple[float, dict, np.ndarray]:
         """(mean headline F1 over levels at thresholds tuned on these days, {level: F1}, thresholds
         from all levels pooled by `rule`)."""
-        preds = self.predictions(net, idle, blend)
+        preds = self.predictions(net, idle, blend, outputs)
         truths = [self.truth[d.name] for d in self.days]
         per = {}
         for p, rels in preds.items():
@@ -135,14 +153,22 @@ def blend_grid(net: nn.Module) -> tuple:
 
 
 def choose_blend(net: nn.Module, val: ValidationSet, idle: int, grid=BLEND_GRID, rule: str = "best") -> dict:
-    """The prior blend weight with the best hold-out F1, and its thresholds (by `rule`)."""
+    """The prior blend weight with the best hold-out F1, and its thresholds (by `rule`). The network
+    runs once per day and level; each weight only mixes its output with the priors'."""
     trials = []
+    outputs = val.network_outputs(net) if len(grid) > 1 else None
     for b in grid:
-        f1, per, th = val.score(net, idle, b, rule)
+        f1, per, th = val.score(net, idle, b, rule, outputs)
         trials.append({"blend": b, "val_f1": f1, "val_f1_by_availability": per, "thresholds": th})
     best = max(trials, key=lambda t: t["val_f1"])
     return {"blend": best["blend"], "thresholds": best["thresholds"], "val_f1": best["val_f1"],
             "blend_trials": [{k: v for k, v in t.items() if k != "thresholds"} for t in trials]}
+
+
+def _kept(out: dict, net: nn.Module) -> dict:
+    """The heads of a `predict` output that `predict_tensors` reads (the rest would only hold memory)."""
+    first = net.cfg.relocation == "first_move"
+    return {k: v for k, v in out.items() if k == "act" or k == ("first" if first else "marg")}
 
 
 def split_validation(train_days: list[Day], val_days: list[Day], fraction: float = 0.1):
@@ -188,21 +214,28 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
                     sums[k] = sums.get(k, 0.0) + float(v.detach()) / len(encoded)
                 if bar:
                     bar.advance(task)
-            scored = ema.net if ema is not None else net
-            f1, per, th = val.score(scored, idle)
-            history.append({"epoch": epoch, "losses": sums, "val_f1": f1, "val_f1_by_availability": per,
-                            "seconds": time.monotonic() - start})
-            if f1 > best["f1"]:
-                best.update(f1=f1, epoch=epoch, state=copy.deepcopy(scored.state_dict()), thresholds=th)
+            over_budget = cfg.max_minutes is not None and (time.monotonic() - start) / 60 > cfg.max_minutes
+            entry = {"epoch": epoch, "losses": sums, "val_f1": None}
+            if epoch >= cfg.validate_from or epoch == cfg.epochs - 1 or over_budget:
+                scored = ema.net if ema is not None else net
+                f1, per, th = val.score(scored, idle)
+                entry.update(val_f1=f1, val_f1_by_availability=per)
+                if f1 > best["f1"]:
+                    best.update(f1=f1, epoch=epoch, state=copy.deepcopy(scored.state_dict()), thresholds=th)
+                msg = (f"epoch {epoch} val F1 {f1:.3f} ({', '.join(f'{int(p*100)}%={v:.3f}' for p, v in per.items())})"
+                       f" best {best['f1']:.3f}@{best['epoch']}")
+            else:
+                msg = f"epoch {epoch} (hold-out scored from epoch {cfg.validate_from})"
+            entry["seconds"] = time.monotonic() - start
+            history.append(entry)
             info = " ".join(f"{k}={v:.3f}" for k, v in sums.items())
-            msg = f"epoch {epoch} val F1 {f1:.3f} ({', '.join(f'{int(p*100)}%={v:.3f}' for p, v in per.items())}) best {best['f1']:.3f}@{best['epoch']}"
             if bar:
                 bar.update(task, info=f"{msg} | {info}")
                 bar.console.print(msg)
             log.info("%s | %s", msg, info)
-            if epoch - best["epoch"] >= cfg.patience:
+            if best["epoch"] >= 0 and epoch - best["epoch"] >= cfg.patience:
                 break
-            if cfg.max_minutes is not None and (time.monotonic() - start) / 60 > cfg.max_minutes:
+            if over_budget:
                 log.warning("stopping at the %.1f-minute budget", cfg.max_minutes)
                 break
     finally:

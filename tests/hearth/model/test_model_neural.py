@@ -147,3 +147,31 @@ def test_bad_checkpoints_are_refused_clearly(data, fitted, tmp_path):
     day = load_days("/work/shared/homer_plus/householdA", other, names=["000"])[0]
     with pytest.raises(ValueError, match="trained on household"):
         fitted.predict_day(other, day, np.array([5]))
+
+
+def test_hold_out_scoring_starts_at_validate_from(data):
+    h, days = data
+    model = build("slatepro", config=TINY, train_config={**QUICK, "epochs": 3, "patience": 5, "validate_from": 1})
+    model.fit(h, days[:4], days[4:5])
+    scored = [e["val_f1"] is not None for e in model.summary["history"]]
+    assert scored == [False, True, True]
+    assert model.summary["best_epoch"] in (1, 2)
+    # more epochs than run: the last one is still scored, so a best state always exists
+    late = build("slatepro", config=TINY, train_config={**QUICK, "epochs": 2, "validate_from": 10})
+    late.fit(h, days[:4], days[4:5])
+    assert [e["val_f1"] is not None for e in late.summary["history"]] == [False, True]
+    assert late.summary["best_epoch"] == 1
+
+
+def test_blends_share_one_network_pass(data, fitted):
+    from hearth.model.training import ValidationSet
+
+    h, days = data
+    val = ValidationSet(h, fitted.vocab, fitted.prior, days[4:6], (0.0, 1.0), 0)
+    idle = h.activity_index.get("idle", 0)
+    outputs = val.network_outputs(fitted.net)
+    for blend in (0.0, 0.4):
+        f1, per, th = val.score(fitted.net, idle, blend, "half_best")
+        f1_shared, per_shared, th_shared = val.score(fitted.net, idle, blend, "half_best", outputs)
+        assert (f1, per) == (f1_shared, per_shared)
+        np.testing.assert_array_equal(th, th_shared)
