@@ -104,11 +104,16 @@ class GraphDecoder(nn.Module):
         self.n_heads = n_heads
         self.prior_gain = nn.Parameter(torch.ones(n_heads, 2)) if prior_residual else None
 
+    def project_condition(self, cond: torch.Tensor) -> torch.Tensor:
+        """(..., C) condition -> (..., h): its part of the pair MLP's first layer."""
+        return self.pair_cond(cond)
+
     def forward(self, adj: torch.Tensor, state: torch.Tensor, movable: torch.Tensor, cand: torch.Tensor,
-                cond: torch.Tensor, edge_extra: torch.Tensor | None = None,
-                prior_logp: torch.Tensor | None = None) -> torch.Tensor:
-        """adj (B,N,N), state (B,M,S), cond (B,C), edge_extra (B,M,S,E), prior_logp (B,M,S,H,P)
-        (P priors' log-probabilities per head) -> logits (B,H,M,S), H heads."""
+                cond: torch.Tensor | None, edge_extra: torch.Tensor | None = None,
+                prior_logp: torch.Tensor | None = None, cond_h: torch.Tensor | None = None) -> torch.Tensor:
+        """adj (B,N,N), state (B,M,S), cond (B,C) (or already projected: cond_h (B,h)), edge_extra
+        (B,M,S,E), prior_logp (B,M,S,H,P) (P priors' log-probabilities per head) -> logits (B,H,M,S),
+        H heads."""
         B, N, _ = adj.shape
         M, S = state.shape[1:]
         x = self.node.weight[:N]  # (N, h)
@@ -122,7 +127,7 @@ class GraphDecoder(nn.Module):
         edge = state[..., None] if edge_extra is None else torch.cat([state[..., None], edge_extra], -1)
         src = self.pair_src(ctx[:, movable])[:, :, None]  # (B, M, 1, h)
         dst = self.pair_dst(ctx)[:, c_idx].reshape(B, M, S, -1)
-        cnd = self.pair_cond(cond)[:, None, None]
+        cnd = (self.pair_cond(cond) if cond_h is None else cond_h)[:, None, None]
         e = self.pair_out(F.gelu(src + dst + self.pair_edge(edge) + cnd))  # (B, M, S, h)
         # message passing: each endpoint's incident edges, through the node contexts
         msg = self.upd_src(ctx[:, movable])[:, :, None] + self.upd_dst(ctx)[:, c_idx].reshape(B, M, S, -1)

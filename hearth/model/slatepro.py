@@ -146,21 +146,35 @@ class SlatePro(nn.Module):
         reference slot: stays). state (B, M, S) slot distribution one tick earlier (soft in a
         rollout); ref_state (B, M, S) at the reference; prior (B, M, 4(S+1)); since (B, M);
         context: `DayTensors.context_at(reference)` (needed with `use_context`)."""
-        B, M, S = state.shape
-        adj = soft_adjacency(fixed, self.movable, self.cand, state)
-        onehot_step = F.one_hot(torch.full((B,), step - 1), WINDOWS).float()
-        cond = torch.cat([latent, time_code(minutes), onehot_step], -1)
+        steps = torch.full((state.shape[0],), step)
+        return self.decode_state(state, fixed, self.decode_inputs(ref_state, latent, minutes, steps, prior, since, context))
+
+    def decode_inputs(self, ref_state, latent, minutes, steps, prior, since, context) -> tuple:
+        """What `decode` reads besides the graph state (so a rollout computes it for all its steps
+        at once): the condition's projection, per-edge extras, the priors' log-probabilities and the
+        context head's logits. Per row: `steps` (B,) ticks after the reference, the rest as in `decode`."""
+        B, M, S = ref_state.shape
+        cond = torch.cat([latent, time_code(minutes), F.one_hot(steps - 1, WINDOWS).float()], -1)
         extra, logp = [ref_state[..., None]], None
         if self.cfg.use_prior:
             e, logp = _prior_parts(prior, S)
             extra.append(e)
         if self.cfg.use_since_move:
             extra.append(since[..., None, None].expand(B, M, S, 1))
-        logits = self.decoder(adj, state, self.movable, self.cand, cond, torch.cat(extra, -1), logp)
+        head = None
         if self.cfg.use_context:
             glob, per_object = context
-            logits = logits + self.context_head(torch.cat([glob, cond], -1),
-                                                torch.cat([per_object, prior, since[..., None]], -1))
+            head = self.context_head(torch.cat([glob, cond], -1), torch.cat([per_object, prior, since[..., None]], -1))
+        return self.decoder.project_condition(cond), torch.cat(extra, -1), logp, head
+
+    def decode_state(self, state: torch.Tensor, fixed: torch.Tensor, inputs: tuple):
+        """`decode` given its `decode_inputs`."""
+        B, M, S = state.shape
+        cond_h, extra, logp, head = inputs
+        adj = soft_adjacency(fixed, self.movable, self.cand, state)
+        logits = self.decoder(adj, state, self.movable, self.cand, None, extra, logp, cond_h=cond_h)
+        if head is not None:
+            logits = logits + head
         assert logits.shape == (B, 2, M, S)
         return logits[:, 0], logits[:, 1]
 
@@ -196,10 +210,40 @@ class SlatePro(nn.Module):
     def rollout_core(self, history, minutes, pad, ref_state, fixed, prior, since, glob, per_object, ref_minutes,
                      steps: int = WINDOWS):
         """The rollout on tensors only (so that it can be traced): latents, location and first-move
-        logits, activity logits, each stacked over the steps."""
-        state, context = ref_state, (glob, per_object)
-        latents, marg, first, act_logits = [], [], [], []
+        logits, activity logits, each stacked over the steps. Without gradients (prediction) the
+        latents come first and what the decoder reads besides the graph is computed for all steps
+        in one batch (a third fewer operations for one reference; the same values)."""
         stepper = DynamicsStepper(self, history, minutes, pad)
+        if torch.is_grad_enabled():
+            return self._rollout_interleaved(stepper, ref_state, fixed, prior, since, (glob, per_object), ref_minutes,
+                                             steps)
+        B, W = since.shape[0], steps
+        latents, marg, first = [], [], []
+        for k in range(1, steps + 1):  # the latents do not read the decoded graphs: all of them first
+            latents.append(stepper.predicted)  # (B, d): the prediction of z_{r+k}
+            if k < steps:
+                stepper.append(stepper.predicted)
+        z = torch.stack(latents, 1)  # (B, W, d)
+        # then everything the decoder reads besides the graph, for all steps in one batch of B*W rows
+        k = torch.arange(1, W + 1)
+        inputs = self.decode_inputs(
+            ref_state[:, None].expand(-1, W, -1, -1).flatten(0, 1), z.flatten(0, 1),
+            (ref_minutes[:, None] + 10 * k).flatten(), k.repeat(B), prior[:, :W].flatten(0, 1),
+            since[:, None].expand(-1, W, -1).flatten(0, 1),
+            (glob[:, None].expand(-1, W, -1).flatten(0, 1), per_object[:, None].expand(-1, W, -1, -1).flatten(0, 1)))
+        inputs = [None if t is None else t.unflatten(0, (B, W)) for t in inputs]
+        state = ref_state
+        for k in range(steps):
+            lg, lf = self.decode_state(state, fixed, [None if t is None else t[:, k] for t in inputs])
+            state = lg.softmax(-1)  # the soft graph is fed back
+            marg.append(lg), first.append(lf)
+        return z, torch.stack(marg, 1), torch.stack(first, 1), self.act_dec(z)
+
+    def _rollout_interleaved(self, stepper, ref_state, fixed, prior, since, context, ref_minutes, steps):
+        """`rollout_core` step by step (decode after each latent), the order training has always
+        run in: the same values, but batching the steps would change the rounding of the summed
+        gradients and so every trained checkpoint."""
+        state, latents, marg, first, act_logits = ref_state, [], [], [], []
         for k in range(1, steps + 1):
             zk = stepper.predicted  # (B, d): the prediction of z_{r+k}
             if k < steps:
