@@ -265,8 +265,13 @@ def encode_day(vocab: Vocabulary, prior: CountPrior, day: Day, observed: np.ndar
                leave_out: bool = False, refs: np.ndarray | None = None) -> DayTensors:
     """`observed`: the labels the model may read (masked to unknown where unavailable);
     `leave_out`: the day is one of the prior's training days (use its leave-one-out prior);
-    `refs`: only predict at these ticks (priors there only, no training targets: fast online)."""
+    `refs`: only predict at these ticks (priors there only, no training targets, and the day cut
+    after the last of them, since every input at a tick reads that tick and earlier ones only:
+    fast online, where the day so far is short)."""
     observed = day.activity if observed is None else np.asarray(observed)
+    if refs is not None:
+        n = int(np.max(refs)) + 1
+        day, observed = Day(day.name, day.minutes[:n], day.activity[:n], day.location[:n]), observed[:n]
     slot = vocab.slots(day.location)
     p_time, p_act = prior.features(day, slot, leave_out, refs)
     if refs is None:
