@@ -46,19 +46,23 @@ def train_child(model: str, household: str, data: Path, out: Path) -> tuple[floa
     return wall, peak, out / f"{model}_{household}.pt"
 
 
-def latency_ms(predictor, household, day, cold: bool = False) -> float:
-    """Median CPU ms (one thread: the time on one core, whatever else shares the machine) of one
-    prediction as the predictor service makes them: one reference per tick, in order (the latents
-    of earlier ticks cached), or `cold`: every call encodes its history afresh."""
+def latency_ms(predictor, household, day, cold: bool = False, sweeps: int = 3) -> tuple[float, float]:
+    """CPU ms (one thread) of one prediction as the predictor service makes them: one reference per
+    tick, in order (the latents of earlier ticks cached), or `cold`: every call encodes its history
+    afresh. `sweeps` passes over the day; returns (median of every call, median over ticks of each
+    tick's fastest call). On this shared virtual machine a neighbour's load shows up as CPU time
+    too, and only ever adds: the second figure is the cost with the least interference."""
     predictor.predict_day(household, day, np.array([50]))  # warm-up
-    times = []
-    for r in range(1, 103):
-        if cold:
-            predictor.latents.clear()
-        t = time.process_time()
-        predictor.predict_day(household, day, np.array([r]))
-        times.append(time.process_time() - t)
-    return 1000 * statistics.median(times)
+    times = np.zeros((sweeps, 102))
+    for s in range(sweeps):
+        predictor.latents.clear()
+        for i, r in enumerate(range(1, 103)):
+            if cold:
+                predictor.latents.clear()
+            t = time.process_time()
+            predictor.predict_day(household, day, np.array([r]))
+            times[s, i] = time.process_time() - t
+    return 1000 * float(np.median(times)), 1000 * float(np.median(times.min(0)))
 
 
 def main() -> None:
@@ -83,19 +87,22 @@ def main() -> None:
             wall, peak = summary.get("seconds", float("nan")), summary.get("peak_rss_mb", float("nan"))
         predictor = load_predictor(path)
         days = load_days(folder, household, names=[f"{i:03d}" for i in range(60, 65)])
-        lat, cold = latency_ms(predictor, household, days[0]), latency_ms(predictor, household, days[0], cold=True)
+        (lat, lat_best), (cold, _) = (latency_ms(predictor, household, days[0]),
+                                      latency_ms(predictor, household, days[0], cold=True, sweeps=1))
         start = time.perf_counter()
         ev = evaluate(predictor, household, days, 100, 0, keep=False)
         eval_s = time.perf_counter() - start
-        rows.append((h, wall, peak, lat, cold, eval_s, float(f1(ev.counts)[HEADLINE_WINDOW - 1])))
+        rows.append((h, wall, peak, lat, lat_best, cold, eval_s, float(f1(ev.counts)[HEADLINE_WINDOW - 1])))
     print(f"{args.model}: targets — training ≤ 600 s wall, peak ≤ 2048 MiB, one prediction ≤ 10 ms, "
           f"a household's evaluation ≤ 30 s (here 5 validation days; the test set has 10)")
-    print(f"{'household':>9} {'train s':>8} {'peak MiB':>9} {'predict ms':>11} {'(cold) ms':>10} {'eval 5 days s':>14} "
-          f"{'F1@30 100%':>11}")
-    for h, wall, peak, lat, cold, ev, score in rows:
-        print(f"{h:>9} {wall:8.0f} {peak:9.0f} {lat:11.2f} {cold:10.2f} {ev:14.2f} {score:11.3f}")
-    print("predict ms: one reference per tick in order, as the predictor service calls it (earlier ticks' "
-          "latents cached); cold: the history encoded afresh every call")
+    print(f"{'household':>9} {'train s':>8} {'peak MiB':>9} {'predict ms':>11} {'(fastest) ms':>13} {'(cold) ms':>10} "
+          f"{'eval 5 days s':>14} {'F1@30 100%':>11}")
+    for h, wall, peak, lat, best, cold, ev, score in rows:
+        print(f"{h:>9} {wall:8.0f} {peak:9.0f} {lat:11.2f} {best:13.2f} {cold:10.2f} {ev:14.2f} {score:11.3f}")
+    print("predict ms: median CPU time of one reference per tick in order, as the predictor service calls it "
+          "(earlier ticks' latents cached), three passes over day 060; fastest: the median over ticks of each "
+          "tick's fastest pass (a neighbour's load on this virtual machine counts as CPU time too); cold: the "
+          "history encoded afresh every call")
     print("(training figures " + ("measured now" if args.train else "from the checkpoints' summaries") + ")")
 
 

@@ -114,7 +114,9 @@ class SlatePro(nn.Module):
         adj = F.one_hot(dt.loc[max(lo - 1, 0):hi + 1], self.N).float()  # (T', N, N)
         adj_prev = torch.cat([adj[:1], adj[:-1]]) if lo == 0 else adj[:-1]
         adj = adj if lo == 0 else adj[1:]
-        z_obj = self.encode_objects(adj_prev, adj, dt.minutes[lo:hi + 1])
+        inputs = (adj_prev, adj, dt.minutes[lo:hi + 1])
+        online = hi == lo and not self.training and not torch.is_grad_enabled()  # one new tick
+        z_obj = self._traced("encode_objects", inputs) if online else self.encode_objects(*inputs)
         act = torch.cat([torch.zeros(1, dtype=torch.long), dt.act[:-1]])[lo:hi + 1]  # activity[t-1]
         known = (act != 0).float()[:, None]
         z_act = self.act_emb(act)
@@ -201,7 +203,7 @@ class SlatePro(nn.Module):
         inputs = (seq[:, :H], minutes, pad, ref_state, fixed, prior, dt.since_move[starts], glob, per_object,
                   dt.minutes[starts])
         if B == 1 and steps == WINDOWS and not self.training and not torch.is_grad_enabled():
-            latents, marg, first, act_logits = self._traced_rollout(inputs)  # online: one reference
+            latents, marg, first, act_logits = self._traced("rollout_core", inputs)  # online: one reference
         else:
             latents, marg, first, act_logits = self.rollout_core(*inputs, steps=steps)
         return {"latent": latents, "marg": marg, "first": first, "act_logits": act_logits}
@@ -253,17 +255,18 @@ class SlatePro(nn.Module):
             latents.append(zk), marg.append(lg), first.append(lf), act_logits.append(self.act_dec(zk))
         return torch.stack(latents, 1), torch.stack(marg, 1), torch.stack(first, 1), torch.stack(act_logits, 1)
 
-    def _traced_rollout(self, inputs):
-        """`rollout_core` for one reference, traced once (TorchScript: ~40 % less per-operation
-        overhead, which is most of a one-reference prediction). The trace shares the parameters,
-        so it stays right when they change."""
-        trace = self.__dict__.get("_trace")  # not a registered submodule: no state_dict entries
+    def _traced(self, method: str, inputs: tuple):
+        """`self.<method>(*inputs)` for one tick or one reference, traced once per method (TorchScript:
+        ~40 % less per-operation overhead, which is most of an online prediction). The trace shares
+        the parameters, so it stays right when they change."""
+        traces = self.__dict__.setdefault("_traces", {})  # not registered submodules: no state_dict entries
+        trace = traces.get(method)
         if trace is None:
             import warnings
 
             with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # shape asserts and constants: fixed for B = 1
-                trace = self.__dict__["_trace"] = torch.jit.trace(_RolloutCore(self), inputs, check_trace=False)
+                warnings.simplefilter("ignore")  # shape asserts and constants: fixed for one row
+                trace = traces[method] = torch.jit.trace(_Method(self, method), inputs, check_trace=False)
             for _ in range(2):  # the executor optimises on its first runs: pay that here, not on a later tick
                 trace(*inputs)
         return trace(*inputs)
@@ -327,13 +330,15 @@ class SlatePro(nn.Module):
         return sum(self.cfg.loss_scales[k] * v for k, v in losses.items())
 
 
-class _RolloutCore(nn.Module):
-    def __init__(self, net: SlatePro):
+class _Method(nn.Module):
+    """One method of a network as a module's forward (what torch.jit.trace takes)."""
+
+    def __init__(self, net: SlatePro, method: str):
         super().__init__()
-        self.net = net
+        self.net, self.method = net, method
 
     def forward(self, *inputs):
-        return self.net.rollout_core(*inputs)
+        return getattr(self.net, self.method)(*inputs)
 
 
 class DynamicsStepper:
