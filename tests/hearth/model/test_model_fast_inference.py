@@ -47,6 +47,23 @@ def test_stepper_matches_full_dynamics(homer_days):
                 stepper.append(full)
 
 
+def test_prediction_rollout_equals_the_training_order(homer_days):
+    """Without gradients the rollout computes the graph-independent decoder inputs of all steps at
+    once; with them it decodes step by step (training's order): the same values either way."""
+    _, days, vocab, prior, net = _setup(homer_days)
+    dt = encode_day(vocab, prior, days[0])
+    starts = torch.tensor([1, 40, 102])
+    with torch.no_grad():
+        batched = net.rollout(dt, starts)
+    with torch.enable_grad():
+        stepwise = net.rollout(dt, starts)
+    with torch.no_grad():
+        one = net.rollout(dt, starts[1:2])  # the traced one-reference path
+    for key in batched:
+        assert torch.allclose(batched[key], stepwise[key].detach(), atol=1e-6), key
+        assert torch.allclose(one[key], batched[key][1:2], atol=1e-5), key
+
+
 def test_cache_and_one_tick_encoding_give_the_same_prediction(homer_days):
     _, days, vocab, prior, net = _setup(homer_days)
     full = encode_day(vocab, prior, days[0])
