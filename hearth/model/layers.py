@@ -121,8 +121,7 @@ class GraphDecoder(nn.Module):
         children = adj.transpose(1, 2) @ x  # (B, N, h): sum over each node's children
         ctx = self.node_ctx(torch.cat([x.expand(B, N, -1), parent, children], -1))  # (B, N, h)
         ctx = torch.cat([ctx, self.node.weight[N:].expand(B, 1, -1)], 1)  # (B, N+1, h)
-        c_idx = torch.where(cand < 0, N, cand)
-        c_idx = torch.cat([c_idx, torch.full((M, 1), N, dtype=torch.long)], 1).reshape(-1)  # (M*S,)
+        c_idx, pad = self._slots(cand, N)
 
         edge = state[..., None] if edge_extra is None else torch.cat([state[..., None], edge_extra], -1)
         src = self.pair_src(ctx[:, movable])[:, :, None]  # (B, M, 1, h)
@@ -135,8 +134,18 @@ class GraphDecoder(nn.Module):
         logits = torch.sigmoid(self.importance(e)) * self.score(e)  # (B, M, S, H)
         if self.prior_gain is not None and prior_logp is not None:
             logits = logits + (prior_logp * self.prior_gain).sum(-1)
-        pad = torch.cat([cand < 0, torch.zeros(M, 1, dtype=torch.bool)], 1)
         return logits.permute(0, 3, 1, 2).masked_fill(pad, -1e9)
+
+    def _slots(self, cand: torch.Tensor, N: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """(M*S,) the node context row of every slot ("elsewhere" and padding: row N) and (M, S) the
+        padded slots, worked out once per candidate table rather than on every call."""
+        cached = self.__dict__.get("_slots_of")  # (the candidate tensor, N, index, pad); not module state
+        if cached is None or cached[0] is not cand or cached[1] != N:
+            M = cand.shape[0]
+            idx = torch.cat([torch.where(cand < 0, N, cand), torch.full((M, 1), N, dtype=torch.long)], 1).reshape(-1)
+            pad = torch.cat([cand < 0, torch.zeros(M, 1, dtype=torch.bool)], 1)
+            cached = self.__dict__["_slots_of"] = (cand, N, idx, pad)
+        return cached[2], cached[3]
 
 
 class ContextHead(nn.Module):

@@ -348,10 +348,14 @@ class DynamicsStepper:
 
     def __init__(self, net: SlatePro, history: torch.Tensor, minutes: torch.Tensor, pad: torch.Tensor):
         """history (B, H, d) latents; minutes, pad (B, H + steps) for every position to come."""
-        self.net, self.minutes, self.pad = net, minutes, pad
+        self.net, self.open = net, ~pad  # open: positions that may be attended to (the day has begun)
         B, H, d = history.shape
         self.heads = net.cfg.heads
-        x = history + net.dyn_time(time_code(minutes[:, :H]))
+        # the clock of every position, as the dynamics read it and as the head reads it (the tick
+        # predicted next), coded once rather than once per step (the projection stays per step: one
+        # batch of all of them would round training's gradients otherwise)
+        self.time_in, self.time_next = time_code(minutes), time_code(minutes + 10)
+        x = history + net.dyn_time(self.time_in[:, :H])
         mask = causal_mask(H)[None].expand(B, H, H) | pad[:, None, :H]
         mask = (mask & ~torch.eye(H, dtype=torch.bool)).repeat_interleave(self.heads, 0)
         self.keys, self.values = [], []  # per block (B, heads, L, d/heads)
@@ -368,18 +372,18 @@ class DynamicsStepper:
         return tuple(t.unflatten(-1, (self.heads, -1)).transpose(1, 2) for t in (q, k, v))
 
     def _head(self, h: torch.Tensor) -> torch.Tensor:
-        return self.net.dyn_head(torch.cat([h, time_code(self.minutes[:, self.length - 1] + 10)], -1))
+        return self.net.dyn_head(torch.cat([h, self.time_next[:, self.length - 1]], -1))
 
     def append(self, z: torch.Tensor) -> None:
         """Add the latent z (B, d) at the next position; `predicted` becomes the one after it."""
         i = self.length
-        x = (z + self.net.dyn_time(time_code(self.minutes[:, i])))[:, None]  # (B, 1, d)
-        blocked = self.pad[:, None, None, :i + 1]  # (B, 1, 1, L): positions before the day's start
+        x = (z + self.net.dyn_time(self.time_in[:, i]))[:, None]  # (B, 1, d)
+        open_ = self.open[:, None, None, :i + 1]  # (B, 1, 1, L): False before the day's start
         for b, blk in enumerate(self.net.dyn_blocks):
             q, k, v = self._qkv(blk, blk.ln1(x))
             self.keys[b] = torch.cat([self.keys[b], k], 2)
             self.values[b] = torch.cat([self.values[b], v], 2)
-            att = F.scaled_dot_product_attention(q, self.keys[b], self.values[b], attn_mask=~blocked)
+            att = F.scaled_dot_product_attention(q, self.keys[b], self.values[b], attn_mask=open_)
             x = x + blk.attn.out_proj(att.transpose(1, 2).flatten(2))
             x = x + blk.mlp(blk.ln2(x))
         self.length = i + 1
