@@ -65,8 +65,19 @@ class DemoInterrupted(Exception):
     """Ctrl-C or SIGTERM: stop everything cleanly."""
 
 
+_received: dict[str, str | None] = {"signal": None}  # the stop signal of the running demo, if one came
+
+
 def _raise_interrupt(signum, frame):
-    raise DemoInterrupted(signal.Signals(signum).name)
+    _received["signal"] = signal.Signals(signum).name
+    raise DemoInterrupted(_received["signal"])
+
+
+def _check_interrupt() -> None:
+    """Raise a stop signal again at a point of our own: the handler's exception is lost when the
+    signal lands while a library runs Python code for us (a callback whose errors it swallows)."""
+    if _received["signal"] is not None:
+        raise DemoInterrupted(_received["signal"])
 
 
 def run_demo(opts: DemoOptions, console: Console) -> int:
@@ -100,7 +111,9 @@ def run_demo(opts: DemoOptions, console: Console) -> int:
 
     sup = Supervisor(run_dir / "logs")
     endpoint = f"tcp/127.0.0.1:{free_port()}"
+    _received["signal"] = None
     old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+    old_int = signal.signal(signal.SIGINT, _raise_interrupt)
     state = {"phase": "starting", "interrupted": False, "bus_published": 0, "bus_pid_start": time.time()}
     timing: dict[str, float] = {}
     bus = monitor = None
@@ -173,7 +186,7 @@ def run_demo(opts: DemoOptions, console: Console) -> int:
         try:
             codes = _shutdown(sup, bus, state)
         finally:
-            signal.signal(signal.SIGINT, signal.default_int_handler)
+            signal.signal(signal.SIGINT, old_int)
             signal.signal(signal.SIGTERM, old_term)
     timing["total_s"] = time.monotonic() - t_start
     bad_exit = {n: c for n, c in codes.items() if c not in (0, "never started")}
@@ -247,6 +260,7 @@ def _progress(console: Console) -> Progress:
 
 
 def _poll(sup: Supervisor, console: Console) -> None:
+    _check_interrupt()
     for name in sup.poll():
         console.print(f"  [yellow]{name} had stopped: restarted (pid {sup.children[name].pid})")
 
@@ -254,6 +268,7 @@ def _poll(sup: Supervisor, console: Console) -> None:
 def _wait_alive(sup: Supervisor, monitor, names: list[str], timeout: float) -> None:
     deadline = time.monotonic() + timeout
     while True:
+        _check_interrupt()
         alive = monitor.alive()
         if set(names) <= alive:
             return
