@@ -35,7 +35,7 @@ class TrainConfig:
     patience: int = 6  # epochs without a better validation F1 before stopping
     validate_from: int = 10  # the first epoch scored on the hold-out (and the last is always): in every
     # run so far hold-out F1 rose through the first ten epochs (best epochs 15-29), so scoring them
-    # only cost time (~6 CPU-s an epoch)
+    # only cost time (3-6 CPU-s an epoch)
     seed: int = 0
     availability: float | None = None  # fixed label availability, or None: drawn per day per epoch
     val_availability: tuple = (0.0, 1.0)  # early stopping: the mean hold-out F1 over these
