@@ -176,14 +176,15 @@ def evaluate_queries(predictor: Predictor, household: Household, days: list[Day]
 
 
 def choose_threshold(evals: list[QueryEval], mode: str = "free", max_rate: float = 0.18, window: int = 3,
-                     grid=THRESHOLD_GRID) -> tuple[float, float, float]:
+                     grid=THRESHOLD_GRID, budget: int | None = None) -> tuple[float, float, float]:
     """The threshold (from `grid`) with the best macro F1 at `window` whose pooled query rate is at most
-    `max_rate`, on the days of `evals` (never the scored days). Returns (threshold, F1, rate)."""
+    `max_rate`, on the days of `evals` (never the scored days), with the daily `budget` in place as it
+    will be when scoring. Returns (threshold, F1, rate)."""
     from .metrics import f1
 
     best = (float(grid[-1]), -1.0, 0.0)
     for th in grid:
-        stats = [e.counts(mode, th) for e in evals]
+        stats = [e.counts(mode, th, budget) for e in evals]
         rate = sum(s[1] for s in stats) / max(sum(s[2] for s in stats), 1)
         score = float(np.mean([f1(s[0].sum(axis=(0, 2)))[window - 1] for s in stats]))
         if rate <= max_rate and score > best[1]:

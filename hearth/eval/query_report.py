@@ -30,7 +30,8 @@ def add_arguments(p) -> None:
                    "this; default: chosen on the tuning days (the model's hold-out) under --max-query-rate")
     g.add_argument("--max-query-rate", type=float, default=0.18, help="largest query rate allowed when choosing "
                    "the threshold (default 0.18, the paper's)")
-    g.add_argument("--query-budget", type=int, help="at most this many questions a day (default: no limit)")
+    g.add_argument("--query-budget", type=int, help="at most this many questions a day (default: no limit); the "
+                   "threshold is then chosen with the budget in place")
     g.add_argument("--query-cache", type=Path, help="folder keeping each day's query results, so that a rerun (or "
                    "one run per household in parallel, then one over all) reuses them; each file is keyed by "
                    "the content hash of the model (weights, thresholds), configuration, day and code, so a "
@@ -104,7 +105,8 @@ def run(args, data: dict, fitted, console) -> int:
             if args.query_threshold is not None:
                 th, tune_f1 = args.query_threshold, None
             else:
-                th, tune_f1, _ = choose_threshold(list(tune.values()), mode, args.max_query_rate)
+                th, tune_f1, _ = choose_threshold(list(tune.values()), mode, args.max_query_rate,
+                                                   budget=args.query_budget)
             with_q = _macro([_f1s(test[h], groups[h], mode, th, args.query_budget) for h in test])
             curve = [dict(threshold=float(t), **_macro([_f1s(test[h], groups[h], mode, t, args.query_budget)
                                                        for h in test])) for t in THRESHOLD_GRID]
