@@ -32,6 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--availability", type=float, metavar="P",
                    help="fixed label availability in %% during training (default: drawn per day and epoch)")
     p.add_argument("--epochs", type=int, help="maximum epochs (default: the training config's)")
+    p.add_argument("--lr-schedule", choices=["constant", "cosine"], help="learning rate over the steps: constant (the default) or cosine, decayed to 0 over --epochs")
     p.add_argument("--patience", type=int, help="epochs without a better hold-out F1 before stopping")
     p.add_argument("--validate-from", type=int, metavar="E",
                    help="first epoch scored on the hold-out for early stopping (the last is always scored; default: "
@@ -102,7 +103,7 @@ def main(argv: list[str]) -> int:
             return 2
         train_cfg["availability"] = args.availability / 100
     for key, value in (("epochs", args.epochs), ("patience", args.patience), ("validate_from", args.validate_from),
-                       ("max_minutes", args.max_minutes),
+                       ("max_minutes", args.max_minutes), ("lr_schedule", args.lr_schedule),
                        ("ema_decay", args.ema_decay), ("threshold_rule", args.threshold_rule)):
         if value is not None:
             train_cfg[key] = value

@@ -25,12 +25,14 @@ log = logging.getLogger(__name__)
 
 AVAILABILITY_LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
 HEADLINE_WINDOW = 3  # 30 minutes
+LR_SCHEDULES = ("constant", "cosine")
 
 
 @dataclass
 class TrainConfig:
     epochs: int = 30  # at most; early stopping may end sooner (15 capped B and C while still improving)
     lr: float = 2e-3
+    lr_schedule: str = "constant"  # or "cosine": decayed per step to 0 over `epochs` (early stopping may end sooner)
     weight_decay: float = 0.0
     patience: int = 6  # epochs without a better validation F1 before stopping
     validate_from: int = 10  # the first epoch scored on the hold-out (and the last is always): in every
@@ -49,6 +51,8 @@ class TrainConfig:
     def __post_init__(self):
         if self.validate_from < 0:
             raise ValueError(f"validate_from must be at least 0, got {self.validate_from}")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise ValueError(f"ema_decay must be in [0, 1), got {self.ema_decay}")
         if self.threshold_rule not in THRESHOLD_RULES:
@@ -191,6 +195,8 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
     val = ValidationSet(household, vocab, prior, val_days, cfg.val_availability, cfg.seed)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     ema = WeightAverage(net, cfg.ema_decay) if cfg.ema_decay > 0 else None
+    schedule = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs * len(encoded))
+                if cfg.lr_schedule == "cosine" else None)
     best = {"f1": -1.0, "epoch": -1, "state": copy.deepcopy(net.state_dict()), "thresholds": np.full(WINDOWS, 0.5)}
     history = []
     start, cpu_start = time.monotonic(), time.process_time()
@@ -208,6 +214,8 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
                 total.backward()
                 nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip)
                 opt.step()
+                if schedule is not None:
+                    schedule.step()
                 if ema is not None:
                     ema.update(net)
                 for k, v in losses.items():
@@ -215,7 +223,7 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
                 if bar:
                     bar.advance(task)
             over_budget = cfg.max_minutes is not None and (time.monotonic() - start) / 60 > cfg.max_minutes
-            entry = {"epoch": epoch, "losses": sums, "val_f1": None}
+            entry = {"epoch": epoch, "losses": sums, "val_f1": None, "lr": opt.param_groups[0]["lr"]}  # at its end
             if epoch >= cfg.validate_from or epoch == cfg.epochs - 1 or over_budget:
                 scored = ema.net if ema is not None else net
                 f1, per, th = val.score(scored, idle)

@@ -163,6 +163,19 @@ def test_hold_out_scoring_starts_at_validate_from(data):
     assert late.summary["best_epoch"] == 1
 
 
+def test_cosine_schedule_decays_the_learning_rate_to_zero(data):
+    h, days = data
+    model = build("slatepro", config=TINY, train_config={**QUICK, "epochs": 2, "lr_schedule": "cosine"})
+    model.fit(h, days[:4], days[4:5])
+    lrs = [e["lr"] for e in model.summary["history"]]
+    assert lrs[0] == pytest.approx(model.train_config.lr / 2) and lrs[1] == pytest.approx(0.0, abs=1e-12)
+    const = build("slatepro", config=TINY, train_config={**QUICK, "epochs": 1})
+    const.fit(h, days[:4], days[4:5])
+    assert [e["lr"] for e in const.summary["history"]] == [const.train_config.lr]
+    with pytest.raises(ValueError, match="lr_schedule"):
+        build("slatepro", train_config={"lr_schedule": "linear"})
+
+
 def test_blends_share_one_network_pass(data, fitted):
     from hearth.model.training import ValidationSet
 
