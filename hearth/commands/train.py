@@ -32,7 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--availability", type=float, metavar="P",
                    help="fixed label availability in %% during training (default: drawn per day and epoch)")
     p.add_argument("--epochs", type=int, help="maximum epochs (default: the training config's)")
-    p.add_argument("--lr-schedule", choices=["constant", "cosine"], help="learning rate over the steps: constant (the default) or cosine, decayed to 0 over --epochs")
+    p.add_argument("--lr-schedule", choices=["constant", "cosine"],
+                   help="learning rate over the steps: constant (the default) or cosine, decayed to 0 over --epochs")
     p.add_argument("--patience", type=int, help="epochs without a better hold-out F1 before stopping")
     p.add_argument("--validate-from", type=int, metavar="E",
                    help="first epoch scored on the hold-out for early stopping (the last is always scored; default: "
