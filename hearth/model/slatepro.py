@@ -41,6 +41,7 @@ class SlateProConfig:
     overshoot_steps: int = WINDOWS
     overshoot_decay: float = 0.9  # weight 0.9^k of the k-step terms (PlaNet latent overshooting)
     overshoot_starts: int = 24  # rollout starts sampled per day for the multi-step terms
+    recon_ticks: int | None = None  # ticks sampled per day for the graph reconstruction term (None: all)
     temperature: float = 0.1  # contrastive losses
     first_move_weight: float = 1.0  # the decoder's second head: first new parent since the reference
     relocation: str = "first_move"  # relocation inference: "first_move" head, or the paper's "least_stay"
@@ -291,10 +292,13 @@ class SlatePro(nn.Module):
         tgt_act = dt.target_act[:-1]  # label of the interval ending at tick t, t = 1 … T-1
         out = {}
         # reconstruction: decode G_t from G_{t-1} and z_t; labels from the fused, object and label latents
-        state_prev = F.one_hot(dt.slot[:-1], S).float()
-        lg, _ = self.decode(state_prev, state_prev, fixed, z[1:], dt.minutes[1:], 1, prior[:-1, 0], dt.since_move[:-1],
-                            dt.context_at(torch.arange(T - 1)))
-        out["recon_obj"] = F.cross_entropy(lg.reshape(-1, S), dt.slot[1:].reshape(-1))
+        t = torch.arange(T - 1)  # G_t decoded for t + 1
+        if cfg.recon_ticks is not None and cfg.recon_ticks < T - 1:
+            t = torch.randperm(T - 1, generator=generator)[:cfg.recon_ticks].sort().values
+        state_prev = F.one_hot(dt.slot[t], S).float()
+        lg, _ = self.decode(state_prev, state_prev, fixed, z[t + 1], dt.minutes[t + 1], 1, prior[t, 0], dt.since_move[t],
+                            dt.context_at(t))
+        out["recon_obj"] = F.cross_entropy(lg.reshape(-1, S), dt.slot[t + 1].reshape(-1))
         out["recon_act"] = (F.cross_entropy(self.act_dec(z[1:]), tgt_act)
                             + F.cross_entropy(self.act_dec(z_obj[1:]), tgt_act)
                             + F.cross_entropy(self.act_dec(self.act_emb(tgt_act)), tgt_act)) / 3
