@@ -116,36 +116,42 @@ class GraphDecoder(nn.Module):
         H heads."""
         B, N, _ = adj.shape
         M, S = state.shape[1:]
+        H = self.n_heads
         x = self.node.weight[:N]  # (N, h)
         parent = adj @ x  # (B, N, h): embedding of each node's parent
         children = adj.transpose(1, 2) @ x  # (B, N, h): sum over each node's children
         ctx = self.node_ctx(torch.cat([x.expand(B, N, -1), parent, children], -1))  # (B, N, h)
         ctx = torch.cat([ctx, self.node.weight[N:].expand(B, 1, -1)], 1)  # (B, N+1, h)
-        c_idx, pad = self._slots(cand, N)
-
+        # only the real candidate edges (E of the M*S slots; padding is ~40 %): the padded slots'
+        # logits are -1e9 either way, so computing them only cost time
+        keep, obj, node = self._edges(cand, N)
         edge = state[..., None] if edge_extra is None else torch.cat([state[..., None], edge_extra], -1)
-        src = self.pair_src(ctx[:, movable])[:, :, None]  # (B, M, 1, h)
-        dst = self.pair_dst(ctx)[:, c_idx].reshape(B, M, S, -1)
-        cnd = (self.pair_cond(cond) if cond_h is None else cond_h)[:, None, None]
-        e = self.pair_out(F.gelu(src + dst + self.pair_edge(edge) + cnd))  # (B, M, S, h)
+        edge = edge.flatten(1, 2)[:, keep]  # (B, E, 1+extra)
+        src_ctx = ctx[:, movable]  # (B, M, h)
+        src, dst = self.pair_src(src_ctx)[:, obj], self.pair_dst(ctx)[:, node]  # (B, E, h)
+        cnd = (self.pair_cond(cond) if cond_h is None else cond_h)[:, None]
+        e = self.pair_out(F.gelu(src + dst + self.pair_edge(edge) + cnd))  # (B, E, h)
         # message passing: each endpoint's incident edges, through the node contexts
-        msg = self.upd_src(ctx[:, movable])[:, :, None] + self.upd_dst(ctx)[:, c_idx].reshape(B, M, S, -1)
+        msg = self.upd_src(src_ctx)[:, obj] + self.upd_dst(ctx)[:, node]
         e = e + self.upd_out(F.gelu(self.upd_edge(e) + msg))
-        logits = torch.sigmoid(self.importance(e)) * self.score(e)  # (B, M, S, H)
+        logits = torch.sigmoid(self.importance(e)) * self.score(e)  # (B, E, H)
         if self.prior_gain is not None and prior_logp is not None:
-            logits = logits + (prior_logp * self.prior_gain).sum(-1)
-        return logits.permute(0, 3, 1, 2).masked_fill(pad, -1e9)
+            logits = logits + (prior_logp.flatten(1, 2)[:, keep] * self.prior_gain).sum(-1)
+        full = logits.new_full((B, M * S, H), -1e9).index_copy(1, keep, logits)
+        return full.unflatten(1, (M, S)).permute(0, 3, 1, 2)
 
-    def _slots(self, cand: torch.Tensor, N: int) -> tuple[torch.Tensor, torch.Tensor]:
-        """(M*S,) the node context row of every slot ("elsewhere" and padding: row N) and (M, S) the
-        padded slots, worked out once per candidate table rather than on every call."""
-        cached = self.__dict__.get("_slots_of")  # (the candidate tensor, N, index, pad); not module state
+    def _edges(self, cand: torch.Tensor, N: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The E real slots of the (M, S) table ("elsewhere" always; a candidate where it is not
+        padding): their flat index in M*S, their object and the node context row of their parent
+        ("elsewhere": row N). Worked out once per candidate table rather than on every call."""
+        cached = self.__dict__.get("_edges_of")  # (the candidate tensor, N, tables); not module state
         if cached is None or cached[0] is not cand or cached[1] != N:
             M = cand.shape[0]
-            idx = torch.cat([torch.where(cand < 0, N, cand), torch.full((M, 1), N, dtype=torch.long)], 1).reshape(-1)
-            pad = torch.cat([cand < 0, torch.zeros(M, 1, dtype=torch.bool)], 1)
-            cached = self.__dict__["_slots_of"] = (cand, N, idx, pad)
-        return cached[2], cached[3]
+            node = torch.cat([cand, torch.full((M, 1), N, dtype=torch.long)], 1).reshape(-1)  # (M*S,)
+            keep = torch.nonzero(node >= 0)[:, 0]
+            obj = torch.arange(M).repeat_interleave(cand.shape[1] + 1)[keep]
+            cached = self.__dict__["_edges_of"] = (cand, N, (keep, obj, node[keep]))
+        return cached[2]
 
 
 class ContextHead(nn.Module):

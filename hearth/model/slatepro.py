@@ -213,21 +213,18 @@ class SlatePro(nn.Module):
     def rollout_core(self, history, minutes, pad, ref_state, fixed, prior, since, glob, per_object, ref_minutes,
                      steps: int = WINDOWS):
         """The rollout on tensors only (so that it can be traced): latents, location and first-move
-        logits, activity logits, each stacked over the steps. Without gradients (prediction) the
-        latents come first and what the decoder reads besides the graph is computed for all steps
-        in one batch (a third fewer operations for one reference; the same values)."""
+        logits, activity logits, each stacked over the steps. The latents never read the decoded
+        graphs, so they come first, and what the decoder reads besides the graph (condition, prior
+        parts, context head) is computed for all steps in one batch; only the graph decoding runs
+        step by step, each step's soft graph fed to the next."""
         stepper = DynamicsStepper(self, history, minutes, pad)
-        if torch.is_grad_enabled():
-            return self._rollout_interleaved(stepper, ref_state, fixed, prior, since, (glob, per_object), ref_minutes,
-                                             steps)
         B, W = since.shape[0], steps
-        latents, marg, first = [], [], []
-        for k in range(1, steps + 1):  # the latents do not read the decoded graphs: all of them first
+        latents = []
+        for k in range(1, steps + 1):
             latents.append(stepper.predicted)  # (B, d): the prediction of z_{r+k}
             if k < steps:
                 stepper.append(stepper.predicted)
         z = torch.stack(latents, 1)  # (B, W, d)
-        # then everything the decoder reads besides the graph, for all steps in one batch of B*W rows
         k = torch.arange(1, W + 1)
         inputs = self.decode_inputs(
             ref_state[:, None].expand(-1, W, -1, -1).flatten(0, 1), z.flatten(0, 1),
@@ -235,26 +232,12 @@ class SlatePro(nn.Module):
             since[:, None].expand(-1, W, -1).flatten(0, 1),
             (glob[:, None].expand(-1, W, -1).flatten(0, 1), per_object[:, None].expand(-1, W, -1, -1).flatten(0, 1)))
         inputs = [None if t is None else t.unflatten(0, (B, W)) for t in inputs]
-        state = ref_state
+        state, marg, first = ref_state, [], []
         for k in range(steps):
             lg, lf = self.decode_state(state, fixed, [None if t is None else t[:, k] for t in inputs])
             state = lg.softmax(-1)  # the soft graph is fed back
             marg.append(lg), first.append(lf)
         return z, torch.stack(marg, 1), torch.stack(first, 1), self.act_dec(z)
-
-    def _rollout_interleaved(self, stepper, ref_state, fixed, prior, since, context, ref_minutes, steps):
-        """`rollout_core` step by step (decode after each latent), the order training has always
-        run in: the same values, but batching the steps would change the rounding of the summed
-        gradients and so every trained checkpoint."""
-        state, latents, marg, first, act_logits = ref_state, [], [], [], []
-        for k in range(1, steps + 1):
-            zk = stepper.predicted  # (B, d): the prediction of z_{r+k}
-            if k < steps:
-                stepper.append(zk)
-            lg, lf = self.decode(state, ref_state, fixed, zk, ref_minutes + 10 * k, k, prior[:, k - 1], since, context)
-            state = lg.softmax(-1)  # the soft graph is fed back
-            latents.append(zk), marg.append(lg), first.append(lf), act_logits.append(self.act_dec(zk))
-        return torch.stack(latents, 1), torch.stack(marg, 1), torch.stack(first, 1), torch.stack(act_logits, 1)
 
     def _traced(self, method: str, inputs: tuple):
         """`self.<method>(*inputs)` for one tick or one reference, traced once per method (TorchScript:

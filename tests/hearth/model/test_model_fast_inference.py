@@ -48,8 +48,8 @@ def test_stepper_matches_full_dynamics(homer_days):
 
 
 def test_prediction_rollout_equals_the_training_order(homer_days):
-    """Without gradients the rollout computes the graph-independent decoder inputs of all steps at
-    once; with them it decodes step by step (training's order): the same values either way."""
+    """The rollout gives the same values with gradients (training) and without, and the traced
+    one-reference path (online prediction) agrees with the batched one."""
     _, days, vocab, prior, net = _setup(homer_days)
     dt = encode_day(vocab, prior, days[0])
     starts = torch.tensor([1, 40, 102])
@@ -91,3 +91,25 @@ def test_context_features_read_only_the_past(homer_days):
     other = day.activity.copy()
     other[t:] = 0  # labels from tick t on are not readable at t
     assert np.array_equal(lab[:t + 1], label_features(other, len(household.activities))[:t + 1])
+
+
+def test_graph_decoder_never_reads_padded_slots(homer_days):
+    """The decoder works on the real candidate edges only: whatever lies in the padded slots of its
+    per-edge inputs never reaches a logit, and every padded slot's logit is -1e9 (probability 0)."""
+    _, days, vocab, prior, net = _setup(homer_days)
+    dt = encode_day(vocab, prior, days[0])
+    pad = torch.as_tensor(vocab.cand) < 0
+    pad = torch.cat([pad, torch.zeros(pad.shape[0], 1, dtype=torch.bool)], 1)  # (M, S); "elsewhere" is real
+    assert pad.any()
+    t = torch.tensor([5, 60])
+    state = torch.nn.functional.one_hot(dt.slot[t], vocab.n_slots).float()
+    with torch.no_grad():
+        cond_h, extra, logp, _ = net.decode_inputs(state, net.encode(dt)["z"][t], dt.minutes[t], torch.ones(2, dtype=torch.long),
+                                                   dt.prior[t, 0], dt.since_move[t], dt.context_at(t))
+        adj = torch.zeros(2, vocab.n_nodes, vocab.n_nodes)
+        want = net.decoder(adj, state, net.movable, net.cand, None, extra, logp, cond_h=cond_h)
+        noisy_extra = torch.where(pad[None, :, :, None], torch.randn_like(extra) * 100, extra)
+        noisy_logp = torch.where(pad[None, :, :, None, None], torch.randn_like(logp) * 100, logp)
+        got = net.decoder(adj, state, net.movable, net.cand, None, noisy_extra, noisy_logp, cond_h=cond_h)
+    assert torch.equal(want, got)
+    assert (want[:, :, pad] == -1e9).all() and (want[:, :, ~pad] > -1e8).all()

@@ -83,15 +83,15 @@ def test_reconstruction_on_sampled_ticks(encoded):
     torch.manual_seed(0)
     net = SlatePro(SlateProConfig(**TINY, recon_ticks=7), v)
     seen = []
-    decode = net.decode
-    net.decode = lambda state, *a, **k: seen.append(state.shape[0]) or decode(state, *a, **k)
+    decode = net.decode_state  # every decoded batch of graphs, the reconstruction's and the rollout's
+    net.decode_state = lambda state, *a, **k: seen.append(state.shape[0]) or decode(state, *a, **k)
     losses = net.losses(dts[0], torch.Generator().manual_seed(0))
     assert seen == [7] + [TINY["overshoot_starts"]] * WINDOWS  # the reconstruction, then the rollout's steps
     assert all(torch.isfinite(x) for x in losses.values())
     full = SlatePro(SlateProConfig(**TINY), v)
     seen.clear()
-    decode_full = full.decode
-    full.decode = lambda state, *a, **k: seen.append(state.shape[0]) or decode_full(state, *a, **k)
+    decode_full = full.decode_state
+    full.decode_state = lambda state, *a, **k: seen.append(state.shape[0]) or decode_full(state, *a, **k)
     full.losses(dts[0], torch.Generator().manual_seed(0))
     assert seen[0] == dts[0].loc.shape[0] - 1  # by default every tick
 
