@@ -64,6 +64,12 @@ def _prior_parts(prior: torch.Tensor, S: int) -> tuple[torch.Tensor, torch.Tenso
     return extra, kinds
 
 
+def _parent_term(linear: nn.Linear, parents: torch.Tensor) -> torch.Tensor:
+    """linear(parent matrix) (B, N, d) from the (B, N, N) matrix or, for a hard graph, the (B, N)
+    parent indices (a one-hot row times the weight is exactly that weight's column)."""
+    return linear.weight.T[parents] if parents.dtype == torch.long else linear(parents)
+
+
 class SlatePro(nn.Module):
     def __init__(self, cfg: SlateProConfig, vocab: Vocabulary):
         super().__init__()
@@ -97,9 +103,11 @@ class SlatePro(nn.Module):
 
     # ---- encoders -------------------------------------------------------------------------------
     def encode_objects(self, adj_prev: torch.Tensor, adj_cur: torch.Tensor, minutes: torch.Tensor) -> torch.Tensor:
-        """(B, N, N) parent matrices before/after, (B,) minute of day -> (B, d) object latent."""
+        """(B, N, N) parent matrices before/after (or, for hard graphs, (B, N) parent indices: the
+        same values, a lookup instead of a product with a one-hot matrix), (B,) minute of day ->
+        (B, d) object latent."""
         B = adj_cur.shape[0]
-        x = self.node_id.weight + self.prev_parent(adj_prev) + self.cur_parent(adj_cur)  # (B, N, d)
+        x = self.node_id.weight + _parent_term(self.prev_parent, adj_prev) + _parent_term(self.cur_parent, adj_cur)
         ctx = self.time_tokens(time_code(minutes))
         for blk in self.enc_blocks:
             x = blk(x, context=ctx)
@@ -112,7 +120,7 @@ class SlatePro(nn.Module):
         label is known) and fused."""
         T = dt.loc.shape[0]
         hi = T - 1 if hi is None else hi
-        adj = F.one_hot(dt.loc[max(lo - 1, 0):hi + 1], self.N).float()  # (T', N, N)
+        adj = dt.loc[max(lo - 1, 0):hi + 1]  # (T', N) parent of every node
         adj_prev = torch.cat([adj[:1], adj[:-1]]) if lo == 0 else adj[:-1]
         adj = adj if lo == 0 else adj[1:]
         inputs = (adj_prev, adj, dt.minutes[lo:hi + 1])

@@ -193,7 +193,7 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
     idle = household.activity_index.get("idle", 0)
     encoded = [encode_day(vocab, prior, d, leave_out=True) for d in train_days]
     val = ValidationSet(household, vocab, prior, val_days, cfg.val_availability, cfg.seed)
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)  # (bitwise the loop's, fewer calls)
     ema = WeightAverage(net, cfg.ema_decay) if cfg.ema_decay > 0 else None
     schedule = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs * len(encoded))
                 if cfg.lr_schedule == "cosine" else None)
@@ -212,7 +212,7 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
                 total = net.total_loss(losses)
                 opt.zero_grad()
                 total.backward()
-                nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip)
+                nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip, foreach=True)
                 opt.step()
                 if schedule is not None:
                     schedule.step()
@@ -268,8 +268,7 @@ class WeightAverage:
 
     @torch.no_grad()
     def update(self, net: nn.Module) -> None:
-        for avg, p in zip(self.net.parameters(), net.parameters()):
-            avg.lerp_(p, 1.0 - self.decay)
+        torch._foreach_lerp_(list(self.net.parameters()), list(net.parameters()), 1.0 - self.decay)
 
 
 def _progress(enabled: bool):
