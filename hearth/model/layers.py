@@ -108,12 +108,25 @@ class GraphDecoder(nn.Module):
         """(..., C) condition -> (..., h): its part of the pair MLP's first layer."""
         return self.pair_cond(cond)
 
+    def per_edge(self, cand: torch.Tensor, N: int, edge_extra: torch.Tensor | None,
+                 prior_logp: torch.Tensor | None) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+        """What `forward` reads per real edge besides the graph: edge_extra (B,M,S,X) -> (B,E,X) and
+        prior_logp (B,M,S,H,P) -> the priors' residual (B,E,H); a rollout works it out for all its
+        steps at once."""
+        keep = self._edges(cand, N)[0]
+        extra = None if edge_extra is None else edge_extra.flatten(1, 2)[:, keep]
+        prior = None
+        if self.prior_gain is not None and prior_logp is not None:
+            prior = (prior_logp.flatten(1, 2)[:, keep] * self.prior_gain).sum(-1)
+        return extra, prior
+
     def forward(self, adj: torch.Tensor, state: torch.Tensor, movable: torch.Tensor, cand: torch.Tensor,
                 cond: torch.Tensor | None, edge_extra: torch.Tensor | None = None,
-                prior_logp: torch.Tensor | None = None, cond_h: torch.Tensor | None = None) -> torch.Tensor:
+                prior_logp: torch.Tensor | None = None, cond_h: torch.Tensor | None = None,
+                per_edge: tuple | None = None) -> torch.Tensor:
         """adj (B,N,N), state (B,M,S), cond (B,C) (or already projected: cond_h (B,h)), edge_extra
-        (B,M,S,E), prior_logp (B,M,S,H,P) (P priors' log-probabilities per head) -> logits (B,H,M,S),
-        H heads."""
+        (B,M,S,X), prior_logp (B,M,S,H,P) (P priors' log-probabilities per head), or the two as
+        `per_edge` gives them -> logits (B,H,M,S), H heads."""
         B, N, _ = adj.shape
         M, S = state.shape[1:]
         H = self.n_heads
@@ -125,8 +138,9 @@ class GraphDecoder(nn.Module):
         # only the real candidate edges (E of the M*S slots; padding is ~40 %): the padded slots'
         # logits are -1e9 either way, so computing them only cost time
         keep, obj, node = self._edges(cand, N)
-        edge = state[..., None] if edge_extra is None else torch.cat([state[..., None], edge_extra], -1)
-        edge = edge.flatten(1, 2)[:, keep]  # (B, E, 1+extra)
+        extra, prior = self.per_edge(cand, N, edge_extra, prior_logp) if per_edge is None else per_edge
+        edge = state.flatten(1)[:, keep, None]  # (B, E, 1)
+        edge = edge if extra is None else torch.cat([edge, extra], -1)
         src_ctx = ctx[:, movable]  # (B, M, h)
         src, dst = self.pair_src(src_ctx)[:, obj], self.pair_dst(ctx)[:, node]  # (B, E, h)
         cnd = (self.pair_cond(cond) if cond_h is None else cond_h)[:, None]
@@ -135,8 +149,8 @@ class GraphDecoder(nn.Module):
         msg = self.upd_src(src_ctx)[:, obj] + self.upd_dst(ctx)[:, node]
         e = e + self.upd_out(F.gelu(self.upd_edge(e) + msg))
         logits = torch.sigmoid(self.importance(e)) * self.score(e)  # (B, E, H)
-        if self.prior_gain is not None and prior_logp is not None:
-            logits = logits + (prior_logp.flatten(1, 2)[:, keep] * self.prior_gain).sum(-1)
+        if prior is not None:
+            logits = logits + prior
         full = logits.new_full((B, M * S, H), -1e9).index_copy(1, keep, logits)
         return full.unflatten(1, (M, S)).permute(0, 3, 1, 2)
 

@@ -162,8 +162,9 @@ class SlatePro(nn.Module):
 
     def decode_inputs(self, ref_state, latent, minutes, steps, prior, since, context) -> tuple:
         """What `decode` reads besides the graph state (so a rollout computes it for all its steps
-        at once): the condition's projection, per-edge extras, the priors' log-probabilities and the
-        context head's logits. Per row: `steps` (B,) ticks after the reference, the rest as in `decode`."""
+        at once): the condition's projection, the extras and the priors' residual of every real
+        edge (`GraphDecoder.per_edge`) and the context head's logits. Per row: `steps` (B,) ticks
+        after the reference, the rest as in `decode`."""
         B, M, S = ref_state.shape
         cond = torch.cat([latent, time_code(minutes), F.one_hot(steps - 1, WINDOWS).float()], -1)
         extra, logp = [ref_state[..., None]], None
@@ -176,14 +177,15 @@ class SlatePro(nn.Module):
         if self.cfg.use_context:
             glob, per_object = context
             head = self.context_head(torch.cat([glob, cond], -1), torch.cat([per_object, prior, since[..., None]], -1))
-        return self.decoder.project_condition(cond), torch.cat(extra, -1), logp, head
+        extra, prior = self.decoder.per_edge(self.cand, self.N, torch.cat(extra, -1), logp)
+        return self.decoder.project_condition(cond), extra, prior, head
 
     def decode_state(self, state: torch.Tensor, fixed: torch.Tensor, inputs: tuple):
         """`decode` given its `decode_inputs`."""
         B, M, S = state.shape
-        cond_h, extra, logp, head = inputs
+        cond_h, extra, prior, head = inputs
         adj = soft_adjacency(fixed, self.movable, self.cand, state)
-        logits = self.decoder(adj, state, self.movable, self.cand, None, extra, logp, cond_h=cond_h)
+        logits = self.decoder(adj, state, self.movable, self.cand, None, cond_h=cond_h, per_edge=(extra, prior))
         if head is not None:
             logits = logits + head
         assert logits.shape == (B, 2, M, S)

@@ -101,15 +101,36 @@ def test_graph_decoder_never_reads_padded_slots(homer_days):
     pad = torch.as_tensor(vocab.cand) < 0
     pad = torch.cat([pad, torch.zeros(pad.shape[0], 1, dtype=torch.bool)], 1)  # (M, S); "elsewhere" is real
     assert pad.any()
-    t = torch.tensor([5, 60])
-    state = torch.nn.functional.one_hot(dt.slot[t], vocab.n_slots).float()
+    dec, B, (M, S) = net.decoder, 2, pad.shape
+    state = torch.nn.functional.one_hot(dt.slot[torch.tensor([5, 60])], S).float()
+    extra = torch.randn(B, M, S, dec.pair_edge.in_features - 1)
+    logp = torch.randn(B, M, S, 2, 2)
+    cond_h = torch.randn(B, dec.pair_cond.out_features)
+    adj = torch.zeros(B, vocab.n_nodes, vocab.n_nodes)
     with torch.no_grad():
-        cond_h, extra, logp, _ = net.decode_inputs(state, net.encode(dt)["z"][t], dt.minutes[t], torch.ones(2, dtype=torch.long),
-                                                   dt.prior[t, 0], dt.since_move[t], dt.context_at(t))
-        adj = torch.zeros(2, vocab.n_nodes, vocab.n_nodes)
-        want = net.decoder(adj, state, net.movable, net.cand, None, extra, logp, cond_h=cond_h)
+        want = dec(adj, state, net.movable, net.cand, None, extra, logp, cond_h=cond_h)
         noisy_extra = torch.where(pad[None, :, :, None], torch.randn_like(extra) * 100, extra)
         noisy_logp = torch.where(pad[None, :, :, None, None], torch.randn_like(logp) * 100, logp)
-        got = net.decoder(adj, state, net.movable, net.cand, None, noisy_extra, noisy_logp, cond_h=cond_h)
+        got = dec(adj, state, net.movable, net.cand, None, noisy_extra, noisy_logp, cond_h=cond_h)
+        per_edge = dec(adj, state, net.movable, net.cand, None, cond_h=cond_h,
+                       per_edge=dec.per_edge(net.cand, vocab.n_nodes, extra, logp))
+    assert torch.equal(want, per_edge)
     assert torch.equal(want, got)
     assert (want[:, :, pad] == -1e9).all() and (want[:, :, ~pad] > -1e8).all()
+
+
+def test_one_reference_trace_follows_changed_weights(homer_days):
+    """The trace of the one-reference rollout shares the network's parameters: after an in-place
+    change of the weights it predicts with the new ones, as the batched rollout does."""
+    _, days, vocab, prior, net = _setup(homer_days)
+    dt = encode_day(vocab, prior, days[0])
+    ref = torch.tensor([40])
+    with torch.no_grad():
+        before = net.rollout(dt, ref)["marg"]
+        for p in net.decoder.parameters():
+            p.mul_(1.5)
+        after = net.rollout(dt, ref)["marg"]
+        net.eval()
+        want = net.rollout(dt, torch.tensor([40, 41]))["marg"][:1]  # batched: never traced
+    assert not torch.allclose(before, after)
+    assert torch.allclose(after, want, atol=1e-5)
