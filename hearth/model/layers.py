@@ -68,9 +68,7 @@ def soft_adjacency(fixed: torch.Tensor, movable: torch.Tensor, cand: torch.Tenso
     rows = torch.zeros(B, M, N + 1, dtype=state.dtype)
     idx = torch.where(cand < 0, N, cand).expand(B, M, S - 1)  # padded slots go to a spill column
     rows = rows.scatter_add(2, idx, state[..., : S - 1])[..., :N]
-    adj = fixed.expand(B, N, N).clone()
-    adj[:, movable] = rows
-    return adj
+    return fixed.expand(B, N, N).index_copy(1, movable, rows)
 
 
 class GraphDecoder(nn.Module):
@@ -114,10 +112,10 @@ class GraphDecoder(nn.Module):
         prior_logp (B,M,S,H,P) -> the priors' residual (B,E,H); a rollout works it out for all its
         steps at once."""
         keep = self._edges(cand, N)[0]
-        extra = None if edge_extra is None else edge_extra.flatten(1, 2)[:, keep]
+        extra = None if edge_extra is None else edge_extra.flatten(1, 2).index_select(1, keep)
         prior = None
         if self.prior_gain is not None and prior_logp is not None:
-            prior = (prior_logp.flatten(1, 2)[:, keep] * self.prior_gain).sum(-1)
+            prior = (prior_logp.flatten(1, 2).index_select(1, keep) * self.prior_gain).sum(-1)
         return extra, prior
 
     def forward(self, adj: torch.Tensor, state: torch.Tensor, movable: torch.Tensor, cand: torch.Tensor,
@@ -139,14 +137,14 @@ class GraphDecoder(nn.Module):
         # logits are -1e9 either way, so computing them only cost time
         keep, obj, node = self._edges(cand, N)
         extra, prior = self.per_edge(cand, N, edge_extra, prior_logp) if per_edge is None else per_edge
-        edge = state.flatten(1)[:, keep, None]  # (B, E, 1)
+        edge = state.flatten(1).index_select(1, keep)[..., None]  # (B, E, 1)
         edge = edge if extra is None else torch.cat([edge, extra], -1)
-        src_ctx = ctx[:, movable]  # (B, M, h)
-        src, dst = self.pair_src(src_ctx)[:, obj], self.pair_dst(ctx)[:, node]  # (B, E, h)
+        src_ctx = ctx.index_select(1, movable)  # (B, M, h)
+        src, dst = self.pair_src(src_ctx).index_select(1, obj), self.pair_dst(ctx).index_select(1, node)  # (B, E, h)
         cnd = (self.pair_cond(cond) if cond_h is None else cond_h)[:, None]
         e = self.pair_out(F.gelu(src + dst + self.pair_edge(edge) + cnd))  # (B, E, h)
         # message passing: each endpoint's incident edges, through the node contexts
-        msg = self.upd_src(src_ctx)[:, obj] + self.upd_dst(ctx)[:, node]
+        msg = self.upd_src(src_ctx).index_select(1, obj) + self.upd_dst(ctx).index_select(1, node)
         e = e + self.upd_out(F.gelu(self.upd_edge(e) + msg))
         logits = torch.sigmoid(self.importance(e)) * self.score(e)  # (B, E, H)
         if prior is not None:
