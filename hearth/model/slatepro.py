@@ -107,7 +107,8 @@ class SlatePro(nn.Module):
         same values, a lookup instead of a product with a one-hot matrix), (B,) minute of day ->
         (B, d) object latent."""
         B = adj_cur.shape[0]
-        x = self.node_id.weight + _parent_term(self.prev_parent, adj_prev) + _parent_term(self.cur_parent, adj_cur)
+        x = (self.node_id.weight + _parent_term(self.prev_parent, adj_prev)
+             + _parent_term(self.cur_parent, adj_cur))  # (B, N, d)
         ctx = self.time_tokens(time_code(minutes))
         for blk in self.enc_blocks:
             x = blk(x, context=ctx)
@@ -177,15 +178,15 @@ class SlatePro(nn.Module):
         if self.cfg.use_context:
             glob, per_object = context
             head = self.context_head(torch.cat([glob, cond], -1), torch.cat([per_object, prior, since[..., None]], -1))
-        extra, prior = self.decoder.per_edge(self.cand, self.N, torch.cat(extra, -1), logp)
-        return self.decoder.project_condition(cond), extra, prior, head
+        edge_extra, residual = self.decoder.per_edge(self.cand, self.N, torch.cat(extra, -1), logp)
+        return self.decoder.project_condition(cond), edge_extra, residual, head
 
     def decode_state(self, state: torch.Tensor, fixed: torch.Tensor, inputs: tuple):
         """`decode` given its `decode_inputs`."""
         B, M, S = state.shape
-        cond_h, extra, prior, head = inputs
+        cond_h, edge_extra, residual, head = inputs
         adj = soft_adjacency(fixed, self.movable, self.cand, state)
-        logits = self.decoder(adj, state, self.movable, self.cand, None, cond_h=cond_h, per_edge=(extra, prior))
+        logits = self.decoder(adj, state, self.movable, self.cand, None, cond_h=cond_h, per_edge=(edge_extra, residual))
         if head is not None:
             logits = logits + head
         assert logits.shape == (B, 2, M, S)

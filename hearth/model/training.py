@@ -193,7 +193,8 @@ def train(net: nn.Module, vocab: Vocabulary, prior: CountPrior, household: House
     idle = household.activity_index.get("idle", 0)
     encoded = [encode_day(vocab, prior, d, leave_out=True) for d in train_days]
     val = ValidationSet(household, vocab, prior, val_days, cfg.val_availability, cfg.seed)
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)  # (bitwise the loop's, fewer calls)
+    # foreach kernels (here and in clipping, averaging): bitwise the per-tensor loop, fewer calls
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
     ema = WeightAverage(net, cfg.ema_decay) if cfg.ema_decay > 0 else None
     schedule = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs * len(encoded))
                 if cfg.lr_schedule == "cosine" else None)
