@@ -59,6 +59,36 @@ def controlled(eta: float, target: float):
     return prepare
 
 
+def paced(rate: float, capacity: float):
+    """A token bucket: `rate` questions per reference accrue (none at the day's start), at most
+    `capacity` kept; ask when the free-choice gain reaches tau and a whole token is there. A day
+    then never has more than rate × its references questions, whatever its gains."""
+    def prepare(day, name, tau):
+        g, tokens, ask = day.gain["free"], 0.0, np.zeros(len(day.gain["free"]), bool)
+        for i in range(len(g)):
+            tokens = min(tokens + rate, capacity)
+            if g[i] >= tau and tokens >= 1.0:
+                ask[i], tokens = True, tokens - 1.0
+        day.gain[name] = np.where(ask, np.inf, -np.inf)
+        day.q_dest[name], day.q_prob[name] = day.q_dest["free"], day.q_prob["free"]
+    return prepare
+
+
+def choose_prepared(tune: dict, groups: dict, name: str, prepare) -> float:
+    """The tau with the best macro F1 on the tuning days with the rule in place (≤ MAX_RATE asked)."""
+    from hearth.eval.queries import THRESHOLD_GRID
+
+    best = (float(THRESHOLD_GRID[-1]), -1.0)
+    for tau in THRESHOLD_GRID:
+        for ev in tune.values():
+            for d in ev.days:
+                prepare(d, name, tau)
+        w = _macro([_f1s(tune[h], groups[h], name, 0.0, None) for h in tune])
+        if w["rate"] <= MAX_RATE and w["f1"] > best[1]:
+            best = (float(tau), w["f1"])
+    return best[0]
+
+
 def choose(evals, mode: str, budget: int | None) -> float:
     """The threshold with the best macro F1 at ≤ MAX_RATE asked on the tuning days."""
     return choose_threshold(list(evals), mode, MAX_RATE, budget=budget)[0]
@@ -88,6 +118,14 @@ def score(tune: dict, test: dict, groups: dict) -> dict[str, tuple[float, float,
         for ev in test.values():
             for d in ev.days:
                 controlled(eta, 0.17)(d, name, tau0)
+        out[name] = row(name, 0.0)
+    for capacity in (3.0, 6.0, 18.0):
+        name = f"free, paced 0.18 a reference, {capacity:g} saved at most"
+        rule = paced(MAX_RATE, capacity)
+        tau = choose_prepared(tune, groups, name, rule)
+        for ev in test.values():
+            for d in ev.days:
+                rule(d, name, tau)
         out[name] = row(name, 0.0)
     return out
 

@@ -68,15 +68,17 @@ class QueryModel:
         self.likelihood = AnswerLikelihood(household, days, **options)
         return self
 
-    def _with_answer(self, ctx, post: Beliefs, a: Asked) -> Beliefs:
-        """The asked object conditioned exactly; the others by the training days' likelihood ratio."""
+    def _with_answer(self, ctx, post: Beliefs, a: Asked, base: Beliefs | None = None) -> Beliefs:
+        """The asked object conditioned exactly; the others by the training days' likelihood ratio
+        (`base`: the beliefs before the answer, when `post` already holds the model's own conditioning)."""
         if self.likelihood is not None:
             from dataclasses import replace
 
             from .likelihood import update
 
             minute = float(ctx["day"].minutes[a.ref])
-            ratio = self.likelihood.ratios(a.kind, a.obj, a.moves, a.activity, minute)
+            p_move = (post if base is None else base).p_move[HORIZON - 1]
+            ratio = self.likelihood.ratios(a.kind, a.obj, a.moves, a.activity, minute, p_move)
             post = replace(post, dist=update(post.dist, post.cur, ratio))
         return post.answer_object(a.obj, a.moves) if a.kind == OBJECT else post
 
@@ -150,7 +152,7 @@ class NeuralQueryModel(QueryModel):
             refs = np.array([a.ref for a in chunk])
             out = self._rollout(ctx, refs, (chunk, base))
             for a, b in zip(chunk, self._beliefs(ctx, refs, out)):
-                result.append(self._with_answer(ctx, b, a))
+                result.append(self._with_answer(ctx, b, a, base[a.ref]))
         return result
 
     # ---- rollouts with an injected answer ----

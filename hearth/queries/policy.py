@@ -4,9 +4,10 @@ Candidates at a reference (METHOD.md): one activity question, and one object que
 object whose move within the horizon is uncertain (objects the model is more than 90 % sure will
 move or stay are skipped). Each is valued by its expected information gain over the relocation
 distribution, Σ_u p(u) (H(p) − H(p | u)), with p(u) from the model's own beliefs (the object's
-move probability; the predicted next activity, or none) and H(p | u) from the model conditioned on
-u. The best question is asked when its gain reaches the threshold (bits, default 0.5) and the day's
-budget is not spent. Activity answers beyond the `activity_answers` most likely are not rolled
+move probability; the predicted next activity, or none), H(p | u) from the model conditioned on
+u, and H(p) that of the belief the answers average back to (hearth.queries.gain). The best
+question is asked when its gain reaches the threshold (bits, default 0.5) and the day's budget is
+not spent. Activity answers beyond the `activity_answers` most likely are not rolled
 out: they are taken to leave the entropy as it is, which keeps choosing fast (≤ 100 ms).
 """
 
@@ -20,7 +21,7 @@ from hearth.data import Day, Household
 from hearth.model.base import Relocations
 
 from .beliefs import Beliefs, to_relocations
-from .gain import entropy, expected_gain
+from .gain import expected_gain
 from .models import Asked, QueryModel
 from .questions import ACTIVITY, HORIZON, NO_NEW_ACTIVITY, OBJECT, Question, activity_text, object_text
 
@@ -87,11 +88,10 @@ class QueryPolicy:
         base = {b.ref: b for b in beliefs}
         post = iter(self.model.conditioned(ctx, base, asked) if asked else [])
         for b, cands in zip(beliefs, per_ref):
-            h0 = float(entropy(b.at_horizon()))
             for c in cands:
                 c.posteriors = [next(post) for _ in c.answers]
-                h = [float(entropy(p.at_horizon())) for p in c.posteriors]
-                gain = expected_gain(h0, [p for _, p in c.answers], h)
+                gain = expected_gain(b.at_horizon(), [p for _, p in c.answers],
+                                     [p.at_horizon() for p in c.posteriors])
                 q = c.question
                 c.question = Question(q.kind, q.about, round(gain, 4), q.text)
         return per_ref

@@ -18,9 +18,19 @@ HOMER_A = "/work/shared/homer_plus/householdA"
 
 def test_entropy_and_gain_in_bits():
     assert entropy(np.array([[0.5, 0.5], [1.0, 0.0]])) == pytest.approx(1.0)
-    # a yes/no answer that settles a fair coin gains one bit; answers not rolled out gain nothing
-    assert expected_gain(1.0, [0.5, 0.5], [0.0, 0.0]) == pytest.approx(1.0)
-    assert expected_gain(1.0, [0.3], [0.0]) == pytest.approx(0.3)
+    coin, heads, tails = np.array([[0.5, 0.5]]), np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]])
+    # a yes/no answer that settles a fair coin gains one bit; answers not rolled out leave the belief
+    assert expected_gain(coin, [0.5, 0.5], [heads, tails]) == pytest.approx(1.0)
+    assert expected_gain(coin, [0.5], [heads]) == pytest.approx(entropy(np.array([[0.75, 0.25]])) - 0.5)
+    # posteriors that do not average back to the prior: the gain is the answer's mutual information
+    # with the object (at most H(u)), not H(prior) − E H(posterior) = 1 bit
+    h_answer = -(0.9 * np.log2(0.9) + 0.1 * np.log2(0.1))
+    assert expected_gain(coin, [0.9, 0.1], [heads, tails]) == pytest.approx(h_answer)
+    # objects add up; an answer that leaves every object as it was gains nothing
+    two = np.concatenate([coin, coin])
+    assert expected_gain(two, [0.5, 0.5], [np.concatenate([heads, heads]), np.concatenate([tails, tails])]) \
+        == pytest.approx(2.0)
+    assert expected_gain(two, [0.4, 0.6], [two, two]) == pytest.approx(0.0)
 
 
 def _beliefs(rng, M=4, S=3):
@@ -105,3 +115,32 @@ def test_answer_likelihood_from_training_days():
     assert np.allclose(d.sum(-1), 1.0) and np.allclose(d[:, 1], b.dist[:, 1])
     p0, p1 = 1 - b.dist[2, 0, 0], 1 - d[2, 0, 0]
     assert p1 / (1 - p1) == pytest.approx(4 * p0 / (1 - p0))  # Bayes on the odds
+
+
+def test_coherent_object_answers_average_back_to_the_model():
+    from hearth.queries.likelihood import AnswerLikelihood, joint_ratio
+
+    a, b, theta = 0.3, np.array([0.2, 0.5, 0.9, 0.4]), np.array([5.0, 1.0, 0.2, 40.0])
+    post = {}
+    for moves in (True, False):
+        odds = joint_ratio(a, b, theta, moves) * b / (1 - b)
+        post[moves] = odds / (1 + odds)
+    assert np.allclose(a * post[True] + (1 - a) * post[False], b)  # the answers average back to b
+    odds = lambda p: p / (1 - p)
+    assert np.allclose(odds(post[True]) / odds(post[False]), theta)  # with the counted odds ratio
+    assert post[True][1] == pytest.approx(0.5) and post[False][1] == pytest.approx(0.5)  # θ = 1: no news
+    # an answer the model expected says less about the others than one it did not
+    assert joint_ratio(0.9, b, theta, True)[0] < joint_ratio(0.3, b, theta, True)[0]
+    h = load_household(HOMER_A)
+    days = load_days(HOMER_A, h, names=[f"{i:03d}" for i in range(10)])
+    names = list(h.names(h.movable))
+    bowl, milk = names.index("bowl"), names.index("milk")
+    p_move = np.full(len(names), 0.3)
+    lk = AnswerLikelihood(h, days)  # coherent by default
+    coherent = lk.ratios("object", bowl, True, p_move=p_move)  # all day: the milk goes with the bowl
+    unexpected = p_move.copy()
+    unexpected[bowl] = 0.1
+    assert 1 < coherent[milk] < lk.ratios("object", bowl, True, p_move=unexpected)[milk]
+    assert np.allclose(lk.ratios("object", bowl, True, minute=8 * 60),  # without the model's margins: as before
+                       AnswerLikelihood(h, days, coherent=False).ratios("object", bowl, True, minute=8 * 60,
+                                                                        p_move=p_move))
