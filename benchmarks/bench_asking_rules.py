@@ -14,7 +14,7 @@ threshold chosen with the budget in place), and an online controller that raises
 after each question and lowers it otherwise (aiming at a rate below 18 % on any day).
 
   .venv/bin/python benchmarks/bench_asking_rules.py --data ../shared/homer_plus --fold-dir runs/folds \\
-      --query-cache runs/queries/cache
+      --query-cache runs/queries/cache [--max-rate 0.17]
 """
 
 from __future__ import annotations
@@ -74,8 +74,8 @@ def paced(rate: float, capacity: float):
     return prepare
 
 
-def choose_prepared(tune: dict, groups: dict, name: str, prepare) -> float:
-    """The tau with the best macro F1 on the tuning days with the rule in place (≤ MAX_RATE asked)."""
+def choose_prepared(tune: dict, groups: dict, name: str, prepare, max_rate: float) -> float:
+    """The tau with the best macro F1 on the tuning days with the rule in place (≤ max_rate asked)."""
     from hearth.eval.queries import THRESHOLD_GRID
 
     best = (float(THRESHOLD_GRID[-1]), -1.0)
@@ -84,17 +84,17 @@ def choose_prepared(tune: dict, groups: dict, name: str, prepare) -> float:
             for d in ev.days:
                 prepare(d, name, tau)
         w = _macro([_f1s(tune[h], groups[h], name, 0.0, None) for h in tune])
-        if w["rate"] <= MAX_RATE and w["f1"] > best[1]:
+        if w["rate"] <= max_rate and w["f1"] > best[1]:
             best = (float(tau), w["f1"])
     return best[0]
 
 
-def choose(evals, mode: str, budget: int | None) -> float:
-    """The threshold with the best macro F1 at ≤ MAX_RATE asked on the tuning days."""
-    return choose_threshold(list(evals), mode, MAX_RATE, budget=budget)[0]
+def choose(evals, mode: str, budget: int | None, max_rate: float) -> float:
+    """The threshold with the best macro F1 at ≤ max_rate asked on the tuning days."""
+    return choose_threshold(list(evals), mode, max_rate, budget=budget)[0]
 
 
-def score(tune: dict, test: dict, groups: dict) -> dict[str, tuple[float, float, float]]:
+def score(tune: dict, test: dict, groups: dict, max_rate: float = MAX_RATE) -> dict[str, tuple[float, float, float]]:
     """{rule: (gain, gain on the less consistent objects, query rate)} on the scored days."""
     plain = _macro([_f1s(test[h], groups[h], None, np.inf, None) for h in test])
     out = {}
@@ -104,15 +104,15 @@ def score(tune: dict, test: dict, groups: dict) -> dict[str, tuple[float, float,
         return w["f1"] - plain["f1"], w["inconsistent"] - plain["inconsistent"], w["rate"]
 
     for mode in ("free", "object"):
-        out[mode] = row(mode, choose(tune.values(), mode, None))
+        out[mode] = row(mode, choose(tune.values(), mode, None, max_rate))
     for w in (0.5, 0.7, 0.85):
         name = f"activity gain x{w}"
         for ev in list(tune.values()) + list(test.values()):
             for d in ev.days:
                 weighted(w)(d, name)
-        out[name] = row(name, choose(tune.values(), name, None))
-    out["free, 18 a day at most"] = row("free", choose(tune.values(), "free", 18), 18)
-    tau0 = choose(tune.values(), "free", None)
+        out[name] = row(name, choose(tune.values(), name, None, max_rate))
+    out["free, 18 a day at most"] = row("free", choose(tune.values(), "free", 18, max_rate), 18)
+    tau0 = choose(tune.values(), "free", None, max_rate)
     for eta in (0.02, 0.05, 0.1):
         name = f"free, controller eta {eta}"
         for ev in test.values():
@@ -122,7 +122,7 @@ def score(tune: dict, test: dict, groups: dict) -> dict[str, tuple[float, float,
     for capacity in (3.0, 6.0, 18.0):
         name = f"free, paced 0.18 a reference, {capacity:g} saved at most"
         rule = paced(MAX_RATE, capacity)
-        tau = choose_prepared(tune, groups, name, rule)
+        tau = choose_prepared(tune, groups, name, rule, max_rate)
         for ev in test.values():
             for d in ev.days:
                 rule(d, name, tau)
@@ -134,6 +134,8 @@ def main() -> None:
     ap = fold_parser(__doc__)
     ap.set_defaults(availability=[100, 0, 50])
     ap.add_argument("--query-cache", type=Path, help="as `hearth eval --query-cache` (shared with it)")
+    ap.add_argument("--max-rate", type=float, default=MAX_RATE, help="most asked on the hold-out days when "
+                    "choosing each threshold (default 0.18, the protocol's; as `hearth eval --max-query-rate`)")
     args = ap.parse_args()
     results = {}  # (availability, rule) -> {block: (gain, less, rate)}
     for block in args.blocks:
@@ -150,7 +152,7 @@ def main() -> None:
                                            QueryConfig(), **kw)
                 test[h] = evaluate_queries(model, household, days, p, 0, QueryConfig(), **kw)
                 groups[h], _ = breakdown.object_consistency(household, train, "least_consistent")
-            for rule, cell in score(tune, test, groups).items():
+            for rule, cell in score(tune, test, groups, args.max_rate).items():
                 results.setdefault((p, rule), {})[block] = cell
             print(f"block {block} at {p:g} %: done", flush=True)
     for p in args.availability:
