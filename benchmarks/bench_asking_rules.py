@@ -4,7 +4,8 @@ Every rule here works on what `hearth.eval.queries` already computes per referen
 question, the best activity question, their gains and the predictions given the oracle's answers),
 so one pass per day serves them all. For each block (the fold checkpoints of bench_model_folds.py;
 the shipped ones for 060–064) the asking threshold is chosen on the model's own hold-out days as
-`hearth eval --queries` chooses it (best macro F1 with at most 18 % asked there), then the block is
+`hearth eval --queries` chooses it (best macro F1 with at most 18 % less the rate margin, one point,
+asked there), then the block is
 scored; printed: F1 gain over no questions, overall / on the less consistent objects, and the
 query rate, per block and their mean.
 
@@ -14,7 +15,7 @@ threshold chosen with the budget in place), and an online controller that raises
 after each question and lowers it otherwise (aiming at a rate below 18 % on any day).
 
   .venv/bin/python benchmarks/bench_asking_rules.py --data ../shared/homer_plus --fold-dir runs/folds \\
-      --query-cache runs/queries/cache [--max-rate 0.17]
+      --query-cache runs/queries/cache [--rate-margin 0]
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 from hearth.eval import breakdown
 from hearth.eval.protocol import select_days, validation_split
 from hearth.eval.queries import choose_threshold, evaluate_queries
-from hearth.eval.query_report import _f1s, _macro
+from hearth.eval.query_report import RATE_MARGIN, _f1s, _macro
 from hearth.model.neural import load_predictor
 from hearth.queries import QueryConfig
 
@@ -94,8 +95,9 @@ def choose(evals, mode: str, budget: int | None, max_rate: float) -> float:
     return choose_threshold(list(evals), mode, max_rate, budget=budget)[0]
 
 
-def score(tune: dict, test: dict, groups: dict, max_rate: float = MAX_RATE) -> dict[str, tuple[float, float, float]]:
-    """{rule: (gain, gain on the less consistent objects, query rate)} on the scored days."""
+def score(tune: dict, test: dict, groups: dict, max_rate: float) -> dict[str, tuple[float, float, float]]:
+    """{rule: (gain, gain on the less consistent objects, query rate)} on the scored days, each
+    rule's threshold chosen with at most `max_rate` asked on the tuning days."""
     plain = _macro([_f1s(test[h], groups[h], None, np.inf, None) for h in test])
     out = {}
 
@@ -134,8 +136,11 @@ def main() -> None:
     ap = fold_parser(__doc__)
     ap.set_defaults(availability=[100, 0, 50])
     ap.add_argument("--query-cache", type=Path, help="as `hearth eval --query-cache` (shared with it)")
-    ap.add_argument("--max-rate", type=float, default=MAX_RATE, help="most asked on the hold-out days when "
-                    "choosing each threshold (default 0.18, the protocol's; as `hearth eval --max-query-rate`)")
+    ap.add_argument("--max-rate", type=float, default=MAX_RATE, help="the query rate not to pass (default 0.18, "
+                    "the protocol's; as `hearth eval --max-query-rate`)")
+    ap.add_argument("--rate-margin", type=float, default=RATE_MARGIN, help="each threshold is chosen with at most "
+                    f"max-rate less this asked on the hold-out days (default {RATE_MARGIN}, as `hearth eval "
+                    "--query-rate-margin`)")
     args = ap.parse_args()
     results = {}  # (availability, rule) -> {block: (gain, less, rate)}
     for block in args.blocks:
@@ -152,7 +157,7 @@ def main() -> None:
                                            QueryConfig(), **kw)
                 test[h] = evaluate_queries(model, household, days, p, 0, QueryConfig(), **kw)
                 groups[h], _ = breakdown.object_consistency(household, train, "least_consistent")
-            for rule, cell in score(tune, test, groups, args.max_rate).items():
+            for rule, cell in score(tune, test, groups, args.max_rate - args.rate_margin).items():
                 results.setdefault((p, rule), {})[block] = cell
             print(f"block {block} at {p:g} %: done", flush=True)
     for p in args.availability:

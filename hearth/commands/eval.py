@@ -124,6 +124,9 @@ def main(argv: list[str]) -> int:
             raise DataError(str(args.test), "households", f"{unknown} not in both data roots "
                             f"(train has {sorted(train_folders)}, test has {sorted(test_folders)})")
         train_names = parse_day_range(args.train_days)
+        if args.queries and not 0 <= args.query_rate_margin < args.max_query_rate <= 1:
+            raise ValueError(f"--max-query-rate {args.max_query_rate} and --query-rate-margin "
+                             f"{args.query_rate_margin}: need 0 <= margin < rate <= 1")
         same = {h for h in wanted if train_folders[h].resolve() == test_folders[h].resolve()
                 and not (train_folders[h] / "common_data.json").exists()}  # a release folder has train/ and test/
         default = "060-064" if same else None  # None: every day of the test folder

@@ -3,7 +3,8 @@
 The asking threshold is chosen on tuning days that are never scored: by default the model's own
 hold-out days (a checkpoint's six early-stopping days, 054–059; three held the query rate less
 well) or else the last 6 training days; the highest-F1 threshold whose query rate there stays
-within --max-query-rate. The scored days are then evaluated once at that threshold (and at every
+within --max-query-rate less --query-rate-margin (a threshold chosen right at the cap passes it on
+about half the days it was not chosen on). The scored days are then evaluated once at that threshold (and at every
 threshold of the grid, for the plot only).
 """
 
@@ -22,14 +23,21 @@ from .protocol import HEADLINE_WINDOW
 from .queries import MODES, THRESHOLD_GRID, QueryEval, choose_threshold, evaluate_queries
 
 GROUPS = ("consistent", "moderate", "inconsistent")
+# The tuning days' rate at a threshold misses a 5-day block's by about a point (one standard deviation
+# over the fold checkpoints' hold-out days: the pooled rate's day-to-day spread, 1.8 points, for 6 days
+# against 5; docs/results/queries_validation.md), so the threshold is chosen a point under the cap.
+RATE_MARGIN = 0.01
 
 
 def add_arguments(p) -> None:
     g = p.add_argument_group("queries (with --queries)")
     g.add_argument("--query-threshold", type=float, help="ask when the expected information gain (bits) reaches "
                    "this; default: chosen on the tuning days (the model's hold-out) under --max-query-rate")
-    g.add_argument("--max-query-rate", type=float, default=0.18, help="largest query rate allowed when choosing "
-                   "the threshold (default 0.18, the paper's)")
+    g.add_argument("--max-query-rate", type=float, default=0.18, help="the query rate not to pass (default 0.18, "
+                   "the paper's); the threshold is chosen on the tuning days at this less --query-rate-margin")
+    g.add_argument("--query-rate-margin", type=float, default=RATE_MARGIN, help="how far under --max-query-rate "
+                   "the tuning days' rate must stay when choosing the threshold, so that the days it was not "
+                   f"chosen on stay under the cap (default {RATE_MARGIN}: the tuning rate's error for a 5-day block)")
     g.add_argument("--query-budget", type=int, help="at most this many questions a day (default: no limit); the "
                    "threshold is then chosen with the budget in place")
     g.add_argument("--query-cache", type=Path, help="folder keeping each day's query results, so that a rerun (or "
@@ -75,6 +83,7 @@ def run(args, data: dict, fitted, console) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     train_names = parse_day_range(args.train_days)
     results = {"model": args.model, "seed": args.seed, "max_query_rate": args.max_query_rate,
+               "query_rate_margin": args.query_rate_margin,
                "budget": args.query_budget, "availability": {}}
     for p in args.availability:
         tune, test, groups, infos = {}, {}, {}, {}
@@ -103,14 +112,15 @@ def run(args, data: dict, fitted, console) -> int:
         run_["plain"] = plain
         for mode in MODES:
             if args.query_threshold is not None:
-                th, tune_f1 = args.query_threshold, None
+                th, tune_f1, tune_rate = args.query_threshold, None, None
             else:
-                th, tune_f1, _ = choose_threshold(list(tune.values()), mode, args.max_query_rate,
+                th, tune_f1, tune_rate = choose_threshold(list(tune.values()), mode,
+                                                   args.max_query_rate - args.query_rate_margin,
                                                    budget=args.query_budget)
             with_q = _macro([_f1s(test[h], groups[h], mode, th, args.query_budget) for h in test])
             curve = [dict(threshold=float(t), **_macro([_f1s(test[h], groups[h], mode, t, args.query_budget)
                                                        for h in test])) for t in THRESHOLD_GRID]
-            run_["modes"][mode] = {"threshold": th, "tune_f1": tune_f1, "with": with_q, "curve": curve,
+            run_["modes"][mode] = {"threshold": th, "tune_f1": tune_f1, "tune_rate": tune_rate, "with": with_q, "curve": curve,
                                    "per_household": {h: _f1s(test[h], groups[h], mode, th, args.query_budget)
                                                      for h in test}}
         path = args.export or args.out / "predictions_queries.jsonl"

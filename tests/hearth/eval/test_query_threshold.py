@@ -34,3 +34,23 @@ def test_threshold_respects_the_rate_cap_and_the_budget():
     assert f1_b == max(f for f, _ in scored.values()) and (f1_b, rate_b) == scored[th_b]
     assert all(mask.sum() <= 2 for mask in ev.asking("free", th_b, budget=2))
     assert max(mask.sum() for mask in ev.asking("free", th_b)) > 2  # the budget binds there
+
+
+def test_hearth_eval_chooses_the_threshold_under_the_cap_less_the_margin(tmp_path):
+    """`hearth eval --queries` picks each mode's threshold with the tuning days' rate at most
+    --max-query-rate less --query-rate-margin, records both, and refuses a margin at or above the cap."""
+    import json
+
+    from hearth.commands.eval import main
+
+    args = ["--train", "/work/shared/homer_plus", "--test", "/work/shared/homer_plus", "--households", "A",
+            "--model", "markov", "--train-days", "000-005", "--test-days", "060", "--tune-days", "004-005",
+            "--folds", "2", "--availability", "100", "--queries", "--out", str(tmp_path)]
+    assert main(args + ["--max-query-rate", "0.1", "--query-rate-margin", "0.1"]) == 2
+    assert main(args + ["--max-query-rate", "0.2", "--query-rate-margin", "0.08"]) == 0
+    results = json.loads((tmp_path / "results_queries.json").read_text())
+    assert (results["max_query_rate"], results["query_rate_margin"]) == (0.2, 0.08)
+    modes = results["availability"]["100"]["modes"]
+    assert set(modes) == {"free", "object", "activity"}
+    for mode in modes.values():
+        assert mode["tune_rate"] <= 0.12 + 1e-12
