@@ -4,8 +4,8 @@ The asking threshold is chosen on tuning days that are never scored: by default 
 hold-out days (a checkpoint's six early-stopping days, 054–059; three held the query rate less
 well) or else the last 6 training days; the highest-F1 threshold whose query rate there stays
 within --max-query-rate less --query-rate-margin (a threshold chosen right at the cap passes it on
-about half the days it was not chosen on). The scored days are then evaluated once at that threshold (and at every
-threshold of the grid, for the plot only).
+about half the days it was not chosen on). The scored days are then evaluated once at that
+threshold (and at every threshold of the grid, for the plot only).
 """
 
 from __future__ import annotations
@@ -120,7 +120,8 @@ def run(args, data: dict, fitted, console) -> int:
             with_q = _macro([_f1s(test[h], groups[h], mode, th, args.query_budget) for h in test])
             curve = [dict(threshold=float(t), **_macro([_f1s(test[h], groups[h], mode, t, args.query_budget)
                                                        for h in test])) for t in THRESHOLD_GRID]
-            run_["modes"][mode] = {"threshold": th, "tune_f1": tune_f1, "tune_rate": tune_rate, "with": with_q, "curve": curve,
+            run_["modes"][mode] = {"threshold": th, "tune_f1": tune_f1, "tune_rate": tune_rate,
+                                   "with": with_q, "curve": curve,
                                    "per_household": {h: _f1s(test[h], groups[h], mode, th, args.query_budget)
                                                      for h in test}}
         path = args.export or args.out / "predictions_queries.jsonl"
