@@ -113,7 +113,6 @@ def group_table(results: dict):
 def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     from rich.console import Console
-    from rich.progress import Progress
 
     console = Console()
     try:
@@ -150,10 +149,23 @@ def main(argv: list[str]) -> int:
         console.print(f"[red]hearth eval: {e}[/]")
         return 2
 
-    if args.queries:
-        from hearth.eval import query_report
+    from hearth.model.checkpoint import CheckpointError
 
-        return query_report.run(args, data, lambda h, train, p: _fitted(args, h, train, p, console), console)
+    try:
+        if args.queries:
+            from hearth.eval import query_report
+
+            return query_report.run(args, data, lambda h, train, p: _fitted(args, h, train, p, console), console)
+        return _score(args, data, console)
+    except CheckpointError as e:  # a missing or unreadable --checkpoint: found when it is first loaded
+        console.print(f"[red]hearth eval: {e}[/]")
+        return 2
+
+
+def _score(args, data: dict, console) -> int:
+    """Every household and availability scored (no questions); tables, JSON, export, plots."""
+    from rich.progress import Progress
+
     args.out.mkdir(parents=True, exist_ok=True)
     results = {"model": args.model, "seed": args.seed, "consistency_rule": args.consistency,
                "train_days": args.train_days, "test_days": {h: [d.name for d in t] for h, (_, _, t) in data.items()},

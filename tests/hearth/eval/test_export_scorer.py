@@ -99,6 +99,14 @@ def test_eval_command_errors(tmp_path, capsys):
     assert "not in both data roots" in " ".join(capsys.readouterr().out.split())
 
 
+def test_eval_missing_checkpoint_is_a_clear_error(tmp_path, capsys):
+    missing = str(tmp_path / "nowhere_{household}.pt")
+    for extra in ([], ["--queries"]):
+        assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "slatepro", "--households", "C",
+                              "--checkpoint", missing, "--test-days", "060", "--out", str(tmp_path)] + extra) == 2
+        assert "checkpoint not found" in " ".join(capsys.readouterr().out.split())
+
+
 def test_eval_refuses_to_score_training_days(tmp_path, capsys):
     assert eval_cmd.main(["--train", str(ROOT), "--test", str(ROOT), "--model", "markov", "--households", "C",
                           "--train-days", "000-059", "--test-days", "055-064", "--out", str(tmp_path)]) == 2
