@@ -18,7 +18,7 @@ from hearth.eval import breakdown, export, plots
 from hearth.eval.masking import AVAILABILITIES
 from hearth.eval.protocol import HEADLINE_WINDOW, evaluate, macro, parse_day_range, select_days, summarize
 from hearth.eval.tuning import fit_tuned
-from hearth.model.base import WINDOWS
+from hearth.model.base import WINDOWS, names
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -123,6 +123,12 @@ def main(argv: list[str]) -> int:
             raise DataError(str(args.test), "households", f"{unknown} not in both data roots "
                             f"(train has {sorted(train_folders)}, test has {sorted(test_folders)})")
         train_names = parse_day_range(args.train_days)
+        if args.model not in names():
+            raise ValueError(f"unknown model {args.model!r}; known: {', '.join(names())}")
+        if not all(0 <= p <= 100 for p in args.availability):
+            raise ValueError(f"--availability must be in 0…100 %, got {args.availability}")
+        if args.query_budget is not None and args.query_budget < 0:
+            raise ValueError(f"--query-budget must be at least 0, got {args.query_budget}")
         if args.queries and not 0 <= args.query_rate_margin < args.max_query_rate <= 1:
             raise ValueError(f"--max-query-rate {args.max_query_rate} and --query-rate-margin "
                              f"{args.query_rate_margin}: need 0 <= margin < rate <= 1")

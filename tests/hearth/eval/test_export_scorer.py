@@ -99,6 +99,15 @@ def test_eval_command_errors(tmp_path, capsys):
     assert "not in both data roots" in " ".join(capsys.readouterr().out.split())
 
 
+def test_eval_refuses_bad_options_before_any_work(tmp_path, capsys):
+    base = ["--train", str(ROOT), "--test", str(ROOT), "--households", "C", "--out", str(tmp_path)]
+    for extra, message in ((["--model", "nosuch"], "unknown model 'nosuch'"),
+                           (["--model", "markov", "--availability", "150"], "--availability must be in 0…100"),
+                           (["--model", "markov", "--queries", "--query-budget", "-1"], "--query-budget must be")):
+        assert eval_cmd.main(base + extra) == 2
+        assert message in " ".join(capsys.readouterr().out.split())
+
+
 def test_eval_missing_checkpoint_is_a_clear_error(tmp_path, capsys):
     missing = str(tmp_path / "nowhere_{household}.pt")
     for extra in ([], ["--queries"]):
